@@ -1,0 +1,627 @@
+//! One FMU instance: the guard around every call ([`Instance::call`]) and the safe
+//! implementation of the FMI 2.0 co-simulation functions.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::logger::{Level, Logger};
+use crate::state::{Call, ModelState};
+use crate::status::{CallResult, Failure, Fmi2Error, Fmi2Res};
+use crate::variables::{BaseType, Kind, Var, VrIndex};
+use crate::{Slave, ffi};
+
+/// Marks a live instance (checked on every call to catch stale or foreign pointers early).
+pub(crate) const INSTANCE_MAGIC: u64 = 0x464d_4932_494e_5354; // "FMI2INST"
+/// Marks a live FMU state snapshot.
+pub(crate) const STATE_MAGIC: u64 = 0x464d_4932_5354_4154; // "FMI2STAT"
+
+/// Time of the communication points, derived from a step count so that it does not drift:
+/// `t = base + steps * h`, rebased whenever the step size changes.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Clock {
+    base: f64,
+    steps: u64,
+    h: f64,
+}
+
+impl Clock {
+    /// A clock at `t0`.
+    pub fn new(t0: f64) -> Self {
+        Clock { base: t0, steps: 0, h: 0.0 }
+    }
+    /// The current communication point.
+    pub fn time(&self) -> f64 {
+        self.base + self.steps as f64 * self.h
+    }
+    /// Advances by one step of size `h`.
+    pub fn advance(&mut self, h: f64) {
+        if self.steps > 0 && (h - self.h).abs() <= 1e-12 * self.h.abs() {
+            self.steps += 1;
+        } else {
+            self.base = self.time();
+            self.h = h;
+            self.steps = 1;
+        }
+    }
+}
+
+/// Relative tolerance with which `currentCommunicationPoint` must match the FMU's time.
+pub const TIME_TOLERANCE: f64 = 1e-9;
+
+/// What `fmi2GetFMUstate` saves: everything that determines the future of the instance.
+#[derive(Clone, Serialize, Deserialize)]
+pub struct Snapshot<T> {
+    state: ModelState,
+    clock: Clock,
+    start_time: f64,
+    stop_time: Option<f64>,
+    wants_to_terminate: bool,
+    model: T,
+}
+
+/// A snapshot behind an `fmi2FMUstate` pointer, with its serialized bytes once computed.
+pub struct StateBox<T> {
+    pub(crate) magic: u64,
+    pub(crate) snapshot: Snapshot<T>,
+    pub(crate) bytes: Option<Vec<u8>>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Envelope<S> {
+    format: String,
+    model_identifier: String,
+    guid: String,
+    snapshot: S,
+}
+
+const STATE_FORMAT: &str = "fmi2-rs-fmu-state/1";
+
+/// One instance of the model `T`.
+pub struct Instance<T: Slave> {
+    pub(crate) magic: u64,
+    /// The importer's logger.
+    pub logger: Logger,
+    state: ModelState,
+    /// The model.
+    pub model: T,
+    index: VrIndex,
+    guid: String,
+    resource_dir: Option<PathBuf>,
+    dirty: bool,
+    clock: Clock,
+    start_time: f64,
+    stop_time: Option<f64>,
+    wants_to_terminate: bool,
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic payload".to_string()
+    }
+}
+
+fn type_name(t: BaseType) -> &'static str {
+    match t {
+        BaseType::Real => "Real",
+        BaseType::Integer => "Integer",
+        BaseType::Boolean => "Boolean",
+        BaseType::String => "String",
+    }
+}
+
+/// Stack buffer for the rollback values of a set call (heap only past 32 values).
+enum Olds<V: Copy> {
+    Stack([V; 32], usize),
+    Heap(Vec<V>),
+}
+
+impl<V: Copy + Default> Olds<V> {
+    fn new(n: usize) -> Self {
+        if n <= 32 { Olds::Stack([V::default(); 32], 0) } else { Olds::Heap(Vec::with_capacity(n)) }
+    }
+    fn push(&mut self, v: V) {
+        match self {
+            Olds::Stack(a, n) => {
+                a[*n] = v;
+                *n += 1
+            }
+            Olds::Heap(h) => h.push(v),
+        }
+    }
+    fn as_slice(&self) -> &[V] {
+        match self {
+            Olds::Stack(a, n) => &a[..*n],
+            Olds::Heap(h) => h,
+        }
+    }
+}
+
+impl<T: Slave> Instance<T> {
+    /// `fmi2Instantiate` in safe Rust: checks the GUID and builds the model. A refusal is
+    /// logged through `logger` and returned as the message.
+    pub fn new(
+        logger: Logger,
+        guid: Option<&str>,
+        resource_dir: Option<PathBuf>,
+    ) -> Result<Self, String> {
+        let expected = crate::guid::<T>();
+        let fail = |logger: &Logger, msg: String| {
+            logger.error(&msg);
+            Err(msg)
+        };
+        match guid {
+            None => return fail(&logger, "fmi2Instantiate: fmuGUID is NULL".into()),
+            Some(g) if g != expected => {
+                let msg = format!(
+                    "fmi2Instantiate: wrong GUID '{g}'; this binary of {} has '{expected}' (modelDescription.xml and binary do not match)",
+                    T::INFO.model_identifier
+                );
+                return fail(&logger, msg);
+            }
+            Some(_) => {}
+        }
+        let model = match T::instantiate(resource_dir.as_deref(), &logger) {
+            Ok(m) => m,
+            Err(e) => return fail(&logger, format!("fmi2Instantiate: {e}")),
+        };
+        Ok(Instance {
+            magic: INSTANCE_MAGIC,
+            logger,
+            state: ModelState::Instantiated,
+            model,
+            index: VrIndex::new(T::variables()),
+            guid: expected,
+            resource_dir,
+            dirty: true,
+            clock: Clock::new(0.0),
+            start_time: 0.0,
+            stop_time: None,
+            wants_to_terminate: false,
+        })
+    }
+
+    /// The current state of the state machine.
+    pub fn state(&self) -> ModelState {
+        self.state
+    }
+
+    /// The current communication point.
+    pub fn time(&self) -> f64 {
+        self.clock.time()
+    }
+
+    /// The guard around every call: state check, `catch_unwind`, logging of failures and
+    /// status escalation (Error → Terminated, Fatal → unusable, Discard of a step → StepFailed).
+    pub fn call(&mut self, call: Call, f: impl FnOnce(&mut Self) -> CallResult) -> ffi::fmi2Status {
+        if !call.allowed_in(self.state) {
+            let msg = format!("{}: illegal call sequence: not allowed in state {:?}", call.name(), self.state);
+            return self.fail(call, Failure::error(msg));
+        }
+        match catch_unwind(AssertUnwindSafe(|| f(self))) {
+            Ok(Ok(res)) => res.to_c(),
+            Ok(Err(failure)) => self.fail(call, failure),
+            Err(payload) => {
+                let msg = format!("{}: internal error (panic): {}", call.name(), panic_message(&*payload));
+                self.fail(call, Failure { status: Fmi2Error::Fatal, message: msg })
+            }
+        }
+    }
+
+    /// Logs a failure and escalates the state; returns the C status.
+    pub fn fail(&mut self, call: Call, failure: Failure) -> ffi::fmi2Status {
+        let level = match failure.status {
+            Fmi2Error::Discard => Level::Discard,
+            Fmi2Error::Error => Level::Error,
+            Fmi2Error::Fatal => Level::Fatal,
+        };
+        // The logger is the importer's C code: it cannot unwind into us, but guard anyway.
+        let _ = catch_unwind(AssertUnwindSafe(|| self.logger.log(level, &failure.message)));
+        match failure.status {
+            Fmi2Error::Fatal => self.state = ModelState::Fatal,
+            Fmi2Error::Error if self.state != ModelState::Fatal => self.state = ModelState::Terminated,
+            Fmi2Error::Discard if call == Call::DoStep => {
+                self.state = ModelState::StepFailed;
+                self.wants_to_terminate = true;
+            }
+            _ => {}
+        }
+        failure.status.to_c()
+    }
+
+    fn var(&self, vr: u32) -> Result<&'static Var<T>, Failure> {
+        match self.index.row(vr) {
+            Some(i) => Ok(&T::variables()[i]),
+            None => Err(Failure::error(format!("unknown value reference {vr}"))),
+        }
+    }
+
+    fn ensure_values(&mut self) -> CallResult {
+        if self.dirty {
+            let r = self.model.calculate_values(&self.logger)?;
+            self.dirty = false;
+            return Ok(r);
+        }
+        Ok(Fmi2Res::Ok)
+    }
+
+    fn get_values<V: Copy>(
+        &mut self,
+        vrs: &[u32],
+        out: &mut [V],
+        want: BaseType,
+        read: impl Fn(&Kind<T>, &T) -> Option<V>,
+    ) -> CallResult {
+        let res = self.ensure_values()?;
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            let var = self.var(*vr)?;
+            match read(&var.kind, &self.model) {
+                Some(v) => *o = v,
+                None => {
+                    return Err(Failure::error(format!(
+                        "variable '{}' (vr {vr}) is a {}, not a {}",
+                        var.name,
+                        type_name(var.base_type()),
+                        type_name(want)
+                    )));
+                }
+            }
+        }
+        Ok(res)
+    }
+
+    fn set_values<V: Copy + Default + std::fmt::Debug>(
+        &mut self,
+        vrs: &[u32],
+        values: &[V],
+        want: BaseType,
+        check: impl Fn(&Kind<T>, V) -> Result<(), String>,
+        read: impl Fn(&Kind<T>, &T) -> Option<V>,
+        write: impl Fn(&Kind<T>, &mut T, V) -> crate::SetResult,
+    ) -> CallResult {
+        let initialized = matches!(self.state, ModelState::StepComplete);
+        // Pass 1: check everything, change nothing.
+        for (vr, v) in vrs.iter().zip(values) {
+            let var = self.var(*vr)?;
+            if var.base_type() != want {
+                return Err(Failure::error(format!(
+                    "variable '{}' (vr {vr}) is a {}, not a {}",
+                    var.name,
+                    type_name(var.base_type()),
+                    type_name(want)
+                )));
+            }
+            if !var.settable(initialized) {
+                let why = if var.settable(false) {
+                    "it is a fixed parameter and can only be set before fmi2ExitInitializationMode"
+                } else {
+                    "it is not a parameter or an input"
+                };
+                return Err(Failure::error(format!("cannot set '{}' (vr {vr}): {why}", var.name)));
+            }
+            check(&var.kind, *v).map_err(|e| {
+                Failure::error(format!("cannot set '{}' (vr {vr}) to {v:?}: {e}", var.name))
+            })?;
+        }
+        // Pass 2: apply, rolling back on a model-level rejection so that nothing is lost.
+        let mut olds = Olds::new(vrs.len());
+        let mut warned = false;
+        for (k, (vr, v)) in vrs.iter().zip(values).enumerate() {
+            let var = self.var(*vr)?;
+            let old = read(&var.kind, &self.model).unwrap_or_default();
+            match write(&var.kind, &mut self.model, *v) {
+                Ok(None) => {}
+                Ok(Some(w)) => {
+                    warned = true;
+                    self.logger.warning(&format!("'{}': {w}", var.name));
+                }
+                Err(e) => {
+                    for (j, o) in olds.as_slice().iter().enumerate().rev() {
+                        let prev = self.var(vrs[j])?;
+                        let _ = write(&prev.kind, &mut self.model, *o);
+                    }
+                    let _ = k;
+                    return Err(Failure::error(format!(
+                        "cannot set '{}' (vr {vr}) to {v:?}: {e}",
+                        var.name
+                    )));
+                }
+            }
+            olds.push(old);
+        }
+        self.dirty = true;
+        Ok(if warned { Fmi2Res::Warning } else { Fmi2Res::Ok })
+    }
+
+    /// `fmi2GetReal`.
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
+        self.get_values(vrs, out, BaseType::Real, |k, m| match k {
+            Kind::Real { get, .. } => Some(get(m)),
+            _ => None,
+        })
+    }
+
+    /// `fmi2GetInteger` (Integers and Enumerations).
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
+        self.get_values(vrs, out, BaseType::Integer, |k, m| match k {
+            Kind::Integer { get, .. } | Kind::Enumeration { get, .. } => Some(get(m)),
+            _ => None,
+        })
+    }
+
+    /// `fmi2GetBoolean`.
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> CallResult {
+        self.get_values(vrs, out, BaseType::Boolean, |k, m| match k {
+            Kind::Boolean { get, .. } => Some(get(m)),
+            _ => None,
+        })
+    }
+
+    /// `fmi2GetString` / `fmi2SetString`: no model of this crate has String variables, so every
+    /// value reference is either unknown or of another type.
+    pub fn check_strings(&mut self, vrs: &[u32]) -> CallResult {
+        if let Some(vr) = vrs.first() {
+            let var = self.var(*vr)?;
+            return Err(Failure::error(format!(
+                "variable '{}' (vr {vr}) is a {}, not a String",
+                var.name,
+                type_name(var.base_type())
+            )));
+        }
+        Ok(Fmi2Res::Ok)
+    }
+
+    /// `fmi2SetReal`: rejects unknown references, wrong types, variables that cannot be set in
+    /// this state, NaN/Inf and values outside min/max, changing nothing in that case.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
+        self.set_values(
+            vrs,
+            values,
+            BaseType::Real,
+            |k, v| {
+                if !v.is_finite() {
+                    return Err("value is not finite".into());
+                }
+                if let Kind::Real { min, max, .. } = k {
+                    if let Some(lo) = min {
+                        if v < *lo {
+                            return Err(format!("below its minimum {lo}"));
+                        }
+                    }
+                    if let Some(hi) = max {
+                        if v > *hi {
+                            return Err(format!("above its maximum {hi}"));
+                        }
+                    }
+                }
+                Ok(())
+            },
+            |k, m| match k {
+                Kind::Real { get, .. } => Some(get(m)),
+                _ => None,
+            },
+            |k, m, v| match k {
+                Kind::Real { set: Some(s), .. } => s(m, v),
+                _ => Err("not settable".into()),
+            },
+        )
+    }
+
+    /// `fmi2SetInteger` (Integers and Enumerations; range-checked).
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
+        self.set_values(
+            vrs,
+            values,
+            BaseType::Integer,
+            |k, v| match k {
+                Kind::Integer { min, max, .. } => {
+                    if min.is_some_and(|lo| v < lo) || max.is_some_and(|hi| v > hi) {
+                        Err(format!("outside [{}, {}]", min.unwrap_or(i32::MIN), max.unwrap_or(i32::MAX)))
+                    } else {
+                        Ok(())
+                    }
+                }
+                Kind::Enumeration { items, type_name, .. } => {
+                    if v < 1 || v as usize > items.len() {
+                        let names: Vec<String> =
+                            items.iter().enumerate().map(|(i, (n, _))| format!("{}={n}", i + 1)).collect();
+                        Err(format!("not an item of {type_name} ({})", names.join(", ")))
+                    } else {
+                        Ok(())
+                    }
+                }
+                _ => Ok(()),
+            },
+            |k, m| match k {
+                Kind::Integer { get, .. } | Kind::Enumeration { get, .. } => Some(get(m)),
+                _ => None,
+            },
+            |k, m, v| match k {
+                Kind::Integer { set: Some(s), .. } | Kind::Enumeration { set: Some(s), .. } => s(m, v),
+                _ => Err("not settable".into()),
+            },
+        )
+    }
+
+    /// `fmi2SetBoolean`.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> CallResult {
+        self.set_values(
+            vrs,
+            values,
+            BaseType::Boolean,
+            |_, _| Ok(()),
+            |k, m| match k {
+                Kind::Boolean { get, .. } => Some(get(m)),
+                _ => None,
+            },
+            |k, m, v| match k {
+                Kind::Boolean { set: Some(s), .. } => s(m, v),
+                _ => Err("not settable".into()),
+            },
+        )
+    }
+
+    /// `fmi2SetupExperiment`.
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> CallResult {
+        if !start.is_finite() {
+            return Err(Failure::error(format!("startTime {start} is not finite")));
+        }
+        if let Some(s) = stop {
+            if !s.is_finite() || s < start {
+                return Err(Failure::error(format!("stopTime {s} must be finite and >= startTime {start}")));
+            }
+        }
+        if let Some(t) = tolerance {
+            if !t.is_finite() || t <= 0.0 {
+                return Err(Failure::error(format!("tolerance {t} must be finite and > 0")));
+            }
+        }
+        self.model.setup_experiment(start, stop, tolerance, &self.logger)?;
+        self.start_time = start;
+        self.stop_time = stop;
+        self.clock = Clock::new(start);
+        Ok(Fmi2Res::Ok)
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_initialization_mode(&mut self) -> CallResult {
+        let r = self.model.enter_initialization_mode(self.start_time, &self.logger)?;
+        self.state = ModelState::InitializationMode;
+        self.dirty = true;
+        Ok(r)
+    }
+
+    /// `fmi2ExitInitializationMode`.
+    pub fn exit_initialization_mode(&mut self) -> CallResult {
+        let r = self.model.exit_initialization_mode(self.start_time, &self.logger)?;
+        self.state = ModelState::StepComplete;
+        self.dirty = true;
+        self.logger.event(&format!("initialized at t = {}", self.start_time));
+        Ok(r)
+    }
+
+    /// `fmi2DoStep`.
+    pub fn do_step(&mut self, current: f64, h: f64) -> CallResult {
+        let t = self.clock.time();
+        if !current.is_finite() || !h.is_finite() || h <= 0.0 {
+            return Err(Failure::error(format!(
+                "communicationStepSize must be finite and > 0 and currentCommunicationPoint finite (got {current}, {h})"
+            )));
+        }
+        if (current - t).abs() > TIME_TOLERANCE * t.abs().max(1.0) {
+            return Err(Failure::error(format!(
+                "currentCommunicationPoint {current} does not match the FMU's time {t}"
+            )));
+        }
+        if let Some(stop) = self.stop_time {
+            if t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
+                return Err(Failure::error(format!("step to {} goes past stopTime {stop}", t + h)));
+            }
+        }
+        let r = self.model.do_step(t, h, &self.logger)?;
+        self.clock.advance(h);
+        self.dirty = true;
+        Ok(r)
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&mut self) -> CallResult {
+        let r = self.model.terminate(&self.logger)?;
+        self.state = ModelState::Terminated;
+        Ok(r)
+    }
+
+    /// `fmi2Reset`: back to the freshly instantiated state (logger settings are kept).
+    pub fn reset(&mut self) -> CallResult {
+        let model = T::instantiate(self.resource_dir.as_deref(), &self.logger).map_err(Failure::error)?;
+        self.model = model;
+        self.state = ModelState::Instantiated;
+        self.clock = Clock::new(0.0);
+        self.start_time = 0.0;
+        self.stop_time = None;
+        self.wants_to_terminate = false;
+        self.dirty = true;
+        Ok(Fmi2Res::Ok)
+    }
+
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`.
+    pub fn last_successful_time(&self) -> f64 {
+        self.clock.time()
+    }
+
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`: whether the FMU asks to end the simulation.
+    pub fn wants_to_terminate(&self) -> bool {
+        self.wants_to_terminate
+    }
+
+    /// A snapshot of the whole instance (`fmi2GetFMUstate`).
+    pub fn snapshot(&self) -> Snapshot<T> {
+        Snapshot {
+            state: self.state,
+            clock: self.clock,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            wants_to_terminate: self.wants_to_terminate,
+            model: self.model.clone(),
+        }
+    }
+
+    /// Restores a snapshot (`fmi2SetFMUstate`).
+    pub fn restore(&mut self, s: &Snapshot<T>) -> CallResult {
+        if s.state == ModelState::Fatal {
+            return Err(Failure::error("the FMU state was taken from an unusable instance"));
+        }
+        self.state = s.state;
+        self.clock = s.clock;
+        self.start_time = s.start_time;
+        self.stop_time = s.stop_time;
+        self.wants_to_terminate = s.wants_to_terminate;
+        self.model = s.model.clone();
+        self.dirty = true;
+        Ok(Fmi2Res::Ok)
+    }
+
+    /// Serializes a snapshot into self-contained bytes (JSON with an identifying header; no
+    /// pointers, so the bytes can be restored in another process).
+    pub fn serialize_snapshot(&self, s: &Snapshot<T>) -> Result<Vec<u8>, Failure> {
+        let env = Envelope {
+            format: STATE_FORMAT.to_string(),
+            model_identifier: T::INFO.model_identifier.to_string(),
+            guid: self.guid.clone(),
+            snapshot: s,
+        };
+        serde_json::to_vec(&env).map_err(|e| Failure::error(format!("cannot serialize the FMU state: {e}")))
+    }
+
+    /// Parses bytes made by [`Instance::serialize_snapshot`], checking format, model and GUID.
+    pub fn deserialize_snapshot(&self, bytes: &[u8]) -> Result<Snapshot<T>, Failure> {
+        let env: Envelope<Snapshot<T>> = serde_json::from_slice(bytes)
+            .map_err(|e| Failure::error(format!("not a serialized FMU state of this FMU: {e}")))?;
+        if env.format != STATE_FORMAT {
+            return Err(Failure::error(format!("unsupported FMU state format '{}'", env.format)));
+        }
+        if env.model_identifier != T::INFO.model_identifier || env.guid != self.guid {
+            return Err(Failure::error(format!(
+                "the FMU state belongs to {} {}, not to {} {}",
+                env.model_identifier,
+                env.guid,
+                T::INFO.model_identifier,
+                self.guid
+            )));
+        }
+        if env.snapshot.state == ModelState::Fatal {
+            return Err(Failure::error("the FMU state was taken from an unusable instance"));
+        }
+        Ok(env.snapshot)
+    }
+
+    /// Logs a "not supported" error for a function this co-simulation FMU does not provide.
+    pub fn unsupported(&mut self, call: Call, why: &str) -> ffi::fmi2Status {
+        self.fail(call, Failure::error(format!("{} is not supported: {why}", call.name())))
+    }
+}
