@@ -443,3 +443,63 @@ pub fn model_description<T: Slave>() -> Result<String, String> {
     md.serialize(ser).map_err(|e| format!("cannot render modelDescription.xml: {e}"))?;
     Ok(format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"))
 }
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// `documentation/index.html`: the model's own text (`intro`, shown as preformatted text) and
+/// the table of every variable with its value reference, causality, unit, start value and
+/// description (which names the equation's source).
+pub fn documentation_html<T: Slave>(intro: &str) -> Result<String, String> {
+    let model = T::instantiate(None, &Logger::silent())?;
+    let info = T::INFO;
+    let mut rows = String::new();
+    for v in T::variables() {
+        let (ty, unit, start, range) = match &v.kind {
+            Kind::Real { unit, min, max, get, .. } => (
+                "Real",
+                unit.unwrap_or(""),
+                v.has_start().then(|| fmt_f64(get(&model))),
+                format!("{} … {}", min.map(fmt_f64).unwrap_or_default(), max.map(fmt_f64).unwrap_or_default()),
+            ),
+            Kind::Integer { min, max, get, .. } => (
+                "Integer",
+                "",
+                v.has_start().then(|| get(&model).to_string()),
+                format!("{} … {}", min.map(|x| x.to_string()).unwrap_or_default(), max.map(|x| x.to_string()).unwrap_or_default()),
+            ),
+            Kind::Boolean { get, .. } => ("Boolean", "", v.has_start().then(|| get(&model).to_string()), String::new()),
+            Kind::Enumeration { type_name, items, get, .. } => (
+                "Enumeration",
+                "",
+                v.has_start().then(|| get(&model).to_string()),
+                format!(
+                    "{type_name}: {}",
+                    items.iter().enumerate().map(|(i, (n, _))| format!("{}={n}", i + 1)).collect::<Vec<_>>().join(", ")
+                ),
+            ),
+        };
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            html_escape(v.name),
+            v.vr,
+            v.causality.as_str(),
+            v.variability.as_str(),
+            ty,
+            html_escape(unit),
+            start.unwrap_or_default(),
+            html_escape(range.trim_matches(|c| c == ' ' || c == '…')),
+            html_escape(v.description)
+        ));
+    }
+    Ok(format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{id}</title>\n<style>body{{font-family:sans-serif;max-width:75em;margin:auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:2px 6px;font-size:90%}}pre{{white-space:pre-wrap}}</style></head><body>\n<h1>{id} {version}</h1>\n<p>{desc}</p>\n<p>FMI 2.0 co-simulation; GUID <code>{guid}</code>; license {license}.</p>\n<h2>Model</h2>\n<pre>{intro}</pre>\n<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>range</th><th>description</th></tr>\n{rows}</table>\n</body></html>\n",
+        id = html_escape(info.model_identifier),
+        version = html_escape(info.version),
+        desc = html_escape(info.description),
+        guid = guid::<T>(),
+        license = html_escape(info.license),
+        intro = html_escape(intro),
+    ))
+}

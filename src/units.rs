@@ -9,6 +9,7 @@ pub fn base_unit(name: &str) -> Option<BaseUnit> {
     let e = |kg, m, s, k, rad| [kg, m, s, 0, k, 0, 0, rad];
     Some(match name {
         "Pa" => (e(1, -1, -2, 0, 0), 1.0, 0.0),
+        "bar" => (e(1, -1, -2, 0, 0), 1e5, 0.0),
         "K" => (e(0, 0, 0, 1, 0), 1.0, 0.0),
         "s" => (e(0, 0, 1, 0, 0), 1.0, 0.0),
         "kg/s" => (e(1, 0, -1, 0, 0), 1.0, 0.0),

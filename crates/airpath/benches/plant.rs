@@ -1,0 +1,114 @@
+//! Speed of DieselAirPath in-process (issue #2 targets), measured, not asserted:
+//!
+//! * one right-hand-side evaluation (`evaluate_with`) in a tight loop;
+//! * `fmi2DoStep` over a 10 ms communication step at the default h_max = 1 ms, through the
+//!   plumbing's guarded call path ([`fmi2::Instance::call`], the code the exported symbol runs),
+//!   with the heap allocations counted during the stepping;
+//! * the FMI + integration overhead: doStep cost / (RHS evaluations per step × cost of one);
+//! * `fmi2GetReal` / `fmi2SetReal` of 4 and 20 values.
+//!
+//! Run: `cargo bench -p airpath --bench plant`.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use airpath::fmu::DieselAirPath;
+use airpath::{ActiveFaults, Derived, Memory, Modes, Params, Plant};
+use fmi2::alloc_counter::{CountingAlloc, allocations};
+use fmi2::{Call, Instance, Logger, Slave};
+
+#[global_allocator]
+static ALLOC: CountingAlloc = CountingAlloc;
+
+fn best_of<F: FnMut() -> f64>(reps: usize, mut f: F) -> f64 {
+    (0..reps).map(|_| f()).fold(f64::INFINITY, f64::min)
+}
+
+fn vr(name: &str) -> u32 {
+    DieselAirPath::variables().iter().find(|v| v.name == name).map(|v| v.vr).expect(name)
+}
+
+fn main() {
+    // --- one RHS evaluation ---------------------------------------------------------------
+    let mut plant = Plant::new();
+    plant.initialize(0.0).expect("initialize");
+    let p = Params::default();
+    let d = Derived::new(&p);
+    let modes = Modes::default();
+    let x = *plant.state();
+    let m: Memory = *plant.memory();
+    let u = plant.inputs.saturated();
+    let n_eval = 2_000_000;
+    let t_eval = best_of(5, || {
+        let t0 = Instant::now();
+        let mut acc = 0.0;
+        for i in 0..n_eval {
+            let mut xi = x;
+            xi.p_im += (i & 7) as f64; // defeat hoisting
+            let (dx, _, _) = airpath::evaluate_with(&d, &modes, &ActiveFaults::NONE, black_box(&xi), &m, &u, u.u_egr, u.u_vgt);
+            acc += dx.p_im;
+        }
+        black_box(acc);
+        t0.elapsed().as_secs_f64() / n_eval as f64
+    });
+
+    // --- doStep through the guarded FMI path ---------------------------------------------
+    let guid = fmi2::guid::<DieselAirPath>();
+    let mut inst = Instance::<DieselAirPath>::new(Logger::silent(), Some(&guid), None).expect("instance");
+    let set_inputs = [vr("n_e"), vr("u_delta"), vr("u_egr"), vr("u_vgt")];
+    assert_eq!(inst.call(Call::SetupExperiment, |i| i.setup_experiment(None, 0.0, None)), 0);
+    assert_eq!(inst.call(Call::SetReal, |i| i.set_real(&set_inputs, &[1500.0, 110.0, 80.0, 30.0])), 0);
+    assert_eq!(inst.call(Call::EnterInitializationMode, |i| i.enter_initialization_mode()), 0);
+    assert_eq!(inst.call(Call::ExitInitializationMode, |i| i.exit_initialization_mode()), 0);
+    let h = 0.01;
+    let n_steps = 20_000; // 200 s simulated
+    let a0 = allocations();
+    let t0 = Instant::now();
+    for k in 0..n_steps {
+        let t = k as f64 * h;
+        assert_eq!(inst.call(Call::DoStep, |i| i.do_step(t, h)), 0);
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let allocs = allocations() - a0;
+    let t_step = wall / n_steps as f64;
+    let evals_per_step = 4.0 * (h / 1e-3); // RK4, 10 sub-steps of 1 ms, no breakpoints
+
+    // --- get/set ------------------------------------------------------------------------
+    let outs20: Vec<u32> = ["p_im", "p_em", "X_Oim", "X_Oem", "omega_t", "n_t", "u_egr_act", "u_vgt_act", "W_c", "W_egr",
+        "W_t", "W_ei", "W_f", "lambda_O", "x_egr", "M_e", "T_em", "T_e", "W_eo", "T_c"]
+        .iter().map(|n| vr(n)).collect();
+    let outs4 = &outs20[..4];
+    let mut buf = [0.0; 20];
+    let _ = inst.call(Call::GetReal, |i| i.get_real(&outs20, &mut buf)); // compute once
+    let n_calls = 1_000_000;
+    let per_call = |f: &mut dyn FnMut()| {
+        best_of(5, || {
+            let t0 = Instant::now();
+            for _ in 0..n_calls {
+                f();
+            }
+            t0.elapsed().as_secs_f64() / n_calls as f64
+        })
+    };
+    let t_get4 = per_call(&mut || { inst.call(Call::GetReal, |i| i.get_real(black_box(outs4), &mut buf[..4])); });
+    let t_get20 = per_call(&mut || { inst.call(Call::GetReal, |i| i.get_real(black_box(&outs20), &mut buf)); });
+    let vals = [1500.0, 110.0, 80.0, 30.0];
+    let t_set4 = per_call(&mut || { inst.call(Call::SetReal, |i| i.set_real(black_box(&set_inputs), black_box(&vals))); });
+    let faults20: Vec<u32> = DieselAirPath::variables().iter().filter(|v| v.name.starts_with("fault_")).map(|v| v.vr).take(18)
+        .chain([vr("n_e"), vr("u_delta")]).collect();
+    let mut cur = [0.0; 20];
+    let _ = inst.call(Call::GetReal, |i| i.get_real(&faults20, &mut cur));
+    let t_set20 = per_call(&mut || { inst.call(Call::SetReal, |i| i.set_real(black_box(&faults20), black_box(&cur))); });
+
+    println!("DieselAirPath in-process benchmark (release, best of 5)");
+    println!("  RHS evaluation (evaluate_with)          : {:8.1} ns", t_eval * 1e9);
+    println!("  doStep, 10 ms at h_max = 1 ms           : {:8.2} us   (target <= 20 us)", t_step * 1e6);
+    println!("  RHS evaluations per doStep              : {:8.0}", evals_per_step);
+    println!("  overhead doStep / (evals x RHS cost)    : {:8.3}      (target <= 1.3)", t_step / (evals_per_step * t_eval));
+    println!("  heap allocations in {n_steps} doSteps   : {allocs:8}      (target 0)");
+    println!("  simulated seconds per wall second       : {:8.0}", n_steps as f64 * h / wall);
+    println!("  fmi2GetReal, 4 values                   : {:8.1} ns   (target <= 100 ns)", t_get4 * 1e9);
+    println!("  fmi2GetReal, 20 values                  : {:8.1} ns   (target <= 100 ns)", t_get20 * 1e9);
+    println!("  fmi2SetReal, 4 inputs                   : {:8.1} ns   (target <= 100 ns)", t_set4 * 1e9);
+    println!("  fmi2SetReal, 20 values (faults, inputs) : {:8.1} ns   (target <= 100 ns)", t_set20 * 1e9);
+}

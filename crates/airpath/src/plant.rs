@@ -1,0 +1,1255 @@
+//! The co-simulation plant: fixed-step RK4 with the Simulink memory semantics (spec §3.1),
+//! transport delays with breakpoint splitting (§3.2), communication steps (§3.3),
+//! initialization (§3.4) and fault injection.
+//!
+//! [`Plant::do_step`] never allocates in steady use (the delay histories have reserved
+//! capacity; errors allocate their message only on the error path).
+
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+
+use crate::delay::TransportDelay;
+use crate::dynamics::{
+    Derived, INPUT_LIMITS, INPUT_NAMES, Inputs, Memory, Modes, Signals, evaluate_with,
+};
+use crate::faults::{ActiveFaults, Faults};
+use crate::integrator::rk4_step_from_k1;
+use crate::params::Params;
+use crate::state::{N_STATES, State};
+
+/// Default internal step h [s] (spec §5.4).
+pub const DEFAULT_H_MAX: f64 = 1e-3;
+/// Largest allowed internal step [s] (spec §5.4).
+pub const H_MAX_LIMIT: f64 = 5e-3;
+/// Internal steps above this size produce a warning [s] (spec §5.4).
+pub const H_MAX_WARN: f64 = 2e-3;
+/// Steady-state criterion max_i |ẋ_i| / s_i (spec §3.4 step 3) [1/s].
+pub const STEADY_STATE_TOL: f64 = 1e-9;
+/// Longest simulated time of the steady-state search (spec §3.4 step 3) [s].
+pub const STEADY_STATE_MAX_TIME: f64 = 120.0;
+
+/// Result of [`Plant::initialize`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InitReport {
+    /// Simulated time used by the steady-state search [s] (0 for the Simulink ICs).
+    pub settle_time: f64,
+    /// max_i |ẋ_i| / s_i at the initial point (spec §3.4 scaling) [1/s].
+    pub residual: f64,
+    /// True if the steady-state criterion was met (always true for the Simulink ICs, where
+    /// there is nothing to converge).
+    pub converged: bool,
+    /// Non-fatal findings (large h_max, saturated initial inputs, no convergence).
+    pub warnings: Vec<String>,
+}
+
+/// True and measured (sensor-biased) values of the three measured outputs.
+#[allow(non_snake_case)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Measured {
+    /// Measured intake manifold pressure, p_im + bias [Pa].
+    pub p_im: f64,
+    /// Measured exhaust manifold pressure, p_em + bias [Pa].
+    pub p_em: f64,
+    /// Measured compressor flow, W_c + bias [kg/s].
+    pub W_c: f64,
+    /// True p_im [Pa].
+    pub p_im_true: f64,
+    /// True p_em [Pa].
+    pub p_em_true: f64,
+    /// True W_c [kg/s].
+    pub W_c_true: f64,
+}
+
+/// The simulated engine air path (everything needed for an FMU state snapshot is in here and
+/// serializable).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Plant {
+    /// Model parameters; applied by [`Plant::initialize`] (later changes are ignored until the
+    /// next `initialize`).
+    pub params: Params,
+    /// Fault parameters (read at every step; validated by `initialize` and `do_step`).
+    pub faults: Faults,
+    /// Mode flags.
+    pub modes: Modes,
+    /// Internal RK4 step h [s], 0 < h_max <= 5e-3 (default 1e-3).
+    pub h_max: f64,
+    /// Initialize at the steady state of the initial inputs (default), else at the Simulink
+    /// ICs (spec §3.4).
+    pub init_steady_state: bool,
+    /// Raw inputs as set by the user (set them with [`Plant::set_inputs`] so that the delays
+    /// record the change).
+    pub inputs: Inputs,
+    t: f64,
+    x: State,
+    m: Memory,
+    egr_delay: TransportDelay,
+    vgt_delay: TransportDelay,
+    egr_stuck_cmd: Option<f64>,
+    vgt_stuck_cmd: Option<f64>,
+    model: Derived,
+    initialized: bool,
+    input_error: Option<String>,
+    steps: u64,
+}
+
+impl Default for Plant {
+    fn default() -> Self {
+        Plant::new()
+    }
+}
+
+/// One RK4 step of size `h` with the memory held over all stages (spec §3.1). Returns the new
+/// (unclamped) state, m_next and k1 = ẋ at the step start.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn rk4_memory_step(
+    d: &Derived,
+    modes: &Modes,
+    af: &ActiveFaults,
+    x: &State,
+    m: &Memory,
+    u: &Inputs,
+    ud_egr: f64,
+    ud_vgt: f64,
+    h: f64,
+) -> (State, Memory, State) {
+    // §3.1 step 1: evaluate at the step start with m_k; this gives m_next.
+    let (k1, _, m_next) = evaluate_with(d, modes, af, x, m, u, ud_egr, ud_vgt);
+    // §3.1 step 2: all further stages with the same m_k.
+    let f = |v: &SVector<f64, N_STATES>| {
+        evaluate_with(d, modes, af, &State::from_vector(v), m, u, ud_egr, ud_vgt)
+            .0
+            .to_vector()
+    };
+    let xn = rk4_step_from_k1(f, &x.to_vector(), &k1.to_vector(), h);
+    (State::from_vector(&xn), m_next, k1)
+}
+
+impl Plant {
+    /// A plant with the shipped parameters, no faults, default modes, h_max = 1 ms,
+    /// steady-state initialization and inputs (1500 rpm, 110 mg, EGR 80 %, VGT 75 %), the
+    /// spec's case 1. Call [`Plant::initialize`] before stepping.
+    pub fn new() -> Plant {
+        let params = Params::default();
+        let model = Derived::new(&params);
+        Plant {
+            x: State::simulink_initial(&params),
+            m: Memory::initial(&params),
+            egr_delay: TransportDelay::new(params.tau_degr, params.uInit_egr),
+            vgt_delay: TransportDelay::new(params.tau_dvgt, params.uInit_vgt),
+            params,
+            faults: Faults::default(),
+            modes: Modes::default(),
+            h_max: DEFAULT_H_MAX,
+            init_steady_state: true,
+            inputs: Inputs {
+                n_e: 1500.0,
+                u_delta: 110.0,
+                u_egr: 80.0,
+                u_vgt: 75.0,
+            },
+            t: 0.0,
+            egr_stuck_cmd: None,
+            vgt_stuck_cmd: None,
+            model,
+            initialized: false,
+            input_error: None,
+            steps: 0,
+        }
+    }
+
+    /// Current plant time [s].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Current continuous state.
+    pub fn state(&self) -> &State {
+        &self.x
+    }
+
+    /// Current cylinder-loop memory.
+    pub fn memory(&self) -> &Memory {
+        &self.m
+    }
+
+    /// The parameters in use since the last [`Plant::initialize`].
+    pub fn active_params(&self) -> &Params {
+        &self.model.params
+    }
+
+    /// The EGR transport delay.
+    pub fn egr_delay(&self) -> &TransportDelay {
+        &self.egr_delay
+    }
+
+    /// The VGT transport delay.
+    pub fn vgt_delay(&self) -> &TransportDelay {
+        &self.vgt_delay
+    }
+
+    /// Number of internal RK4 steps taken since `initialize` (diagnostics).
+    pub fn step_count(&self) -> u64 {
+        self.steps
+    }
+
+    /// True after a successful [`Plant::initialize`].
+    pub fn is_initialized(&self) -> bool {
+        self.initialized
+    }
+
+    /// Overwrites the continuous state and memory (for tests and advanced use). The state is
+    /// clamped to its limits; non-finite values are rejected.
+    pub fn set_state(&mut self, x: State, m: Memory) -> Result<(), String> {
+        if let Some((name, v)) = x.first_non_finite() {
+            return Err(format!("set_state: state {name} must be finite, got {v}"));
+        }
+        if !(m.x_r.is_finite() && m.t_1.is_finite()) {
+            return Err("set_state: memory must be finite".to_string());
+        }
+        self.x = x.clamped_to(&self.model.limits);
+        self.m = m;
+        Ok(())
+    }
+
+    /// Builder form of [`Plant::set_state`], for tests.
+    pub fn with_state(mut self, x: State, m: Memory) -> Result<Self, String> {
+        self.set_state(x, m)?;
+        Ok(self)
+    }
+
+    /// Time tolerance for event decisions at time `t`: breakpoints and fault onsets closer
+    /// than this to a step boundary are taken as reached there (avoids steps of a few ulp when
+    /// communication times are accumulated sums).
+    #[inline]
+    fn time_tol(&self, t: f64) -> f64 {
+        1e-9 * self.h_max + 4.0 * f64::EPSILON * t.abs()
+    }
+
+    fn check_h_max(&self) -> Result<(), String> {
+        if self.h_max > 0.0 && self.h_max <= H_MAX_LIMIT {
+            Ok(())
+        } else {
+            Err(format!(
+                "h_max must be in (0, {H_MAX_LIMIT}] s, got {}",
+                self.h_max
+            ))
+        }
+    }
+
+    /// Validates the configuration and sets the initial state at time `t0` (spec §3.4).
+    ///
+    /// * `init_steady_state == false` (`simulink`): ICs of table 1.2 and §1.3, delay outputs
+    ///   at uInit until τ has elapsed, the current commands recorded at `t0`.
+    /// * `init_steady_state == true`: uInit := saturated initial commands, integrate with the
+    ///   inputs held (no faults) until max|ẋ_i|/s_i < 1e-9 or 120 s, keep the final memory,
+    ///   fill the delays with the constant commands. The plant time is `t0` afterwards.
+    pub fn initialize(&mut self, t0: f64) -> Result<InitReport, String> {
+        if !t0.is_finite() {
+            return Err(format!("initialize: start time must be finite, got {t0}"));
+        }
+        self.params.validate()?;
+        self.faults.validate()?;
+        self.check_h_max()?;
+        self.inputs.check_finite()?;
+        let mut warnings = Vec::new();
+        if self.h_max > H_MAX_WARN {
+            warnings.push(format!(
+                "h_max = {} s is above {H_MAX_WARN} s; the spec recommends h <= 1-2 ms (§5.4)",
+                self.h_max
+            ));
+        }
+        for ((name, v), (lo, hi)) in INPUT_NAMES
+            .iter()
+            .zip(self.inputs.to_array())
+            .zip(INPUT_LIMITS)
+        {
+            if v < lo || v > hi {
+                warnings.push(format!(
+                    "input {name} = {v} is outside [{lo}, {hi}] and is saturated"
+                ));
+            }
+        }
+        self.model = Derived::new(&self.params);
+        self.input_error = None;
+        self.egr_stuck_cmd = None;
+        self.vgt_stuck_cmd = None;
+        self.steps = 0;
+        self.t = t0;
+        let p = self.params.clone();
+        let u = self.inputs.saturated();
+        self.egr_delay = TransportDelay::new(p.tau_degr, p.uInit_egr);
+        self.vgt_delay = TransportDelay::new(p.tau_dvgt, p.uInit_vgt);
+        let report = if self.init_steady_state {
+            let (x, m, report) = self.steady_state_search(&u, warnings)?;
+            self.x = x;
+            self.m = m;
+            self.egr_delay.reset_constant(u.u_egr);
+            self.vgt_delay.reset_constant(u.u_vgt);
+            report
+        } else {
+            self.x = State::simulink_initial(&p);
+            self.m = Memory::initial(&p);
+            self.egr_delay.record(t0, u.u_egr);
+            self.vgt_delay.record(t0, u.u_vgt);
+            let (dx, _, _) = evaluate_with(
+                &self.model,
+                &self.modes,
+                &ActiveFaults::NONE,
+                &self.x,
+                &self.m,
+                &u,
+                p.uInit_egr,
+                p.uInit_vgt,
+            );
+            InitReport {
+                settle_time: 0.0,
+                residual: dx.scaled_max_abs(),
+                converged: true,
+                warnings,
+            }
+        };
+        self.capture_stuck(t0 + self.time_tol(t0), &u);
+        self.initialized = true;
+        Ok(report)
+    }
+
+    /// Spec §3.4 `steady_state` steps 1–3: from the ICs with the actuators at the saturated
+    /// commands, integrate with held inputs and no faults until the scaled residual is below
+    /// [`STEADY_STATE_TOL`] or [`STEADY_STATE_MAX_TIME`] has been simulated.
+    fn steady_state_search(
+        &self,
+        u: &Inputs,
+        mut warnings: Vec<String>,
+    ) -> Result<(State, Memory, InitReport), String> {
+        let p = &self.model.params;
+        let mut x = State {
+            u_egr1: u.u_egr,
+            u_egr2: u.u_egr,
+            u_vgt_act: u.u_vgt,
+            ..State::simulink_initial(p)
+        };
+        let mut m = Memory::initial(p);
+        let h = self.h_max;
+        let max_steps = (STEADY_STATE_MAX_TIME / h).ceil() as u64;
+        let mut n: u64 = 0;
+        loop {
+            let (xn, m_next, k1) = rk4_memory_step(
+                &self.model,
+                &self.modes,
+                &ActiveFaults::NONE,
+                &x,
+                &m,
+                u,
+                u.u_egr,
+                u.u_vgt,
+                h,
+            );
+            let residual = k1.scaled_max_abs();
+            let converged = residual < STEADY_STATE_TOL;
+            if converged || n >= max_steps || !residual.is_finite() {
+                if !residual.is_finite() {
+                    return Err(format!(
+                        "steady-state search: non-finite derivative after {} s",
+                        n as f64 * h
+                    ));
+                }
+                if !converged {
+                    warnings.push(format!(
+                        "steady-state search did not converge in {STEADY_STATE_MAX_TIME} s (residual {residual:.3e})"
+                    ));
+                }
+                let report = InitReport {
+                    settle_time: n as f64 * h,
+                    residual,
+                    converged,
+                    warnings,
+                };
+                return Ok((x, m, report));
+            }
+            if let Some((name, v)) = xn.first_non_finite() {
+                return Err(format!("steady-state search: state {name} became {v}"));
+            }
+            x = xn.clamped_to(&self.model.limits);
+            m = m_next;
+            n += 1;
+        }
+    }
+
+    /// Rejects non-finite raw inputs (for `fmi2SetReal`); otherwise as [`Plant::set_inputs`].
+    pub fn try_set_inputs(&mut self, raw: Inputs) -> Result<(), String> {
+        raw.check_finite()?;
+        self.input_error = None;
+        self.inputs = raw;
+        if self.initialized {
+            let u = raw.saturated();
+            self.egr_delay.record(self.t, u.u_egr);
+            self.vgt_delay.record(self.t, u.u_vgt);
+        }
+        Ok(())
+    }
+
+    /// Stores the raw inputs and records the saturated commands in the delays at the current
+    /// time. Non-finite inputs are not stored; the next [`Plant::do_step`] then fails
+    /// (spec §7). Use [`Plant::try_set_inputs`] to get the error immediately.
+    pub fn set_inputs(&mut self, raw: Inputs) {
+        if let Err(e) = self.try_set_inputs(raw) {
+            self.input_error = Some(e);
+        }
+    }
+
+    /// The faults acting at time `te` (with the stuck commands captured, or the current
+    /// commands if the capture has not happened yet).
+    #[inline]
+    fn active_faults(&self, te: f64, u: &Inputs) -> ActiveFaults {
+        self.faults.active_at(
+            te,
+            self.egr_stuck_cmd.unwrap_or(u.u_egr),
+            self.vgt_stuck_cmd.unwrap_or(u.u_vgt),
+        )
+    }
+
+    /// Captures the saturated commands `u` for the stuck faults that are active at `te` and
+    /// not captured yet.
+    #[inline]
+    fn capture_stuck(&mut self, te: f64, u: &Inputs) {
+        if self.egr_stuck_cmd.is_none() && self.faults.egr_stuck_at(te) {
+            self.egr_stuck_cmd = Some(u.u_egr);
+        }
+        if self.vgt_stuck_cmd.is_none() && self.faults.vgt_stuck_at(te) {
+            self.vgt_stuck_cmd = Some(u.u_vgt);
+        }
+    }
+
+    /// Next delay breakpoint or relevant fault onset strictly after `te`.
+    #[inline]
+    fn next_event_after(&self, te: f64) -> Option<f64> {
+        let mut next = self.faults.next_onset_after(te);
+        for b in [
+            self.egr_delay.next_breakpoint_after(te),
+            self.vgt_delay.next_breakpoint_after(te),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            if next.is_none_or(|n| b < n) {
+                next = Some(b);
+            }
+        }
+        next
+    }
+
+    /// Integrates over one communication step, from `time()` to `time() + dt` (spec §3.3).
+    pub fn do_step(&mut self, dt: f64) -> Result<(), String> {
+        if !(dt.is_finite() && dt >= 0.0) {
+            return Err(format!(
+                "do_step: communication step must be finite and >= 0, got {dt}"
+            ));
+        }
+        self.do_step_to(self.t + dt)
+    }
+
+    /// Integrates from `time()` to exactly `t_end` (spec §3.3): RK4 sub-steps of at most
+    /// h_max on a grid anchored at the step start, cut at delay breakpoints and fault onsets,
+    /// the last one shortened to end at `t_end`. Memory semantics of §3.1; clamp after each
+    /// step; a non-finite state is an error (the state is left at the last good step).
+    pub fn do_step_to(&mut self, t_end: f64) -> Result<(), String> {
+        if !self.initialized {
+            return Err("do_step: initialize() must be called first".to_string());
+        }
+        if !(t_end.is_finite() && t_end >= self.t) {
+            return Err(format!(
+                "do_step: end time {t_end} is before the plant time {}",
+                self.t
+            ));
+        }
+        if let Some(e) = &self.input_error {
+            return Err(e.clone());
+        }
+        self.inputs.check_finite()?;
+        self.faults.validate()?;
+        self.check_h_max()?;
+        let u = self.inputs.saturated();
+        // Robust to inputs written directly into the pub field (no-op if already recorded).
+        self.egr_delay.record(self.t, u.u_egr);
+        self.vgt_delay.record(self.t, u.u_vgt);
+        let h = self.h_max;
+        let mut seg_start = self.t;
+        let mut k: u64 = 0;
+        loop {
+            let t = self.t;
+            let tol = self.time_tol(t);
+            if t_end - t <= tol {
+                break;
+            }
+            let te = t + tol;
+            self.capture_stuck(te, &u);
+            let mut target = seg_start + (k + 1) as f64 * h;
+            if target > t_end - tol {
+                target = t_end;
+            }
+            if target <= t {
+                target = (t + h).min(t_end);
+            }
+            let mut cut = false;
+            if let Some(e) = self.next_event_after(te)
+                && e < target - tol
+            {
+                target = e;
+                cut = true;
+            }
+            let af = self.active_faults(te, &u);
+            let ud_egr = self.egr_delay.value_at(te);
+            let ud_vgt = self.vgt_delay.value_at(te);
+            let (xn, m_next, _) = rk4_memory_step(
+                &self.model,
+                &self.modes,
+                &af,
+                &self.x,
+                &self.m,
+                &u,
+                ud_egr,
+                ud_vgt,
+                target - t,
+            );
+            if let Some((name, v)) = xn.first_non_finite() {
+                return Err(format!(
+                    "do_step: state {name} became {v} in the step from t = {t} s"
+                ));
+            }
+            if !(m_next.x_r.is_finite() && m_next.t_1.is_finite()) {
+                return Err(format!(
+                    "do_step: cylinder-loop memory became non-finite at t = {t} s"
+                ));
+            }
+            // §3.1 step 3: accept, clamp, update the memory.
+            self.x = xn.clamped_to(&self.model.limits);
+            self.m = m_next;
+            self.t = target;
+            self.steps += 1;
+            self.egr_delay.prune(target);
+            self.vgt_delay.prune(target);
+            // A stuck fault starting at this boundary holds the command of the step that led
+            // to it (the left limit), not a command set later at the same instant.
+            self.capture_stuck(target + self.time_tol(target), &u);
+            if cut {
+                seg_start = target;
+                k = 0;
+            } else {
+                k += 1;
+            }
+        }
+        self.t = t_end;
+        Ok(())
+    }
+
+    /// The §2 evaluation at (t, x, m) with the current saturated inputs and active faults, no
+    /// sensor biases: (ẋ, true signals).
+    fn evaluate_now(&self) -> (State, Signals) {
+        let te = self.t + self.time_tol(self.t);
+        let u = self.inputs.saturated();
+        let af = self.active_faults(te, &u);
+        let (dx, s, _) = evaluate_with(
+            &self.model,
+            &self.modes,
+            &af,
+            &self.x,
+            &self.m,
+            &u,
+            self.egr_delay.value_at(te),
+            self.vgt_delay.value_at(te),
+        );
+        (dx, s)
+    }
+
+    /// True signals at the current time (no sensor biases).
+    pub fn true_outputs(&self) -> Signals {
+        self.evaluate_now().1
+    }
+
+    /// Outputs at the current time (spec §3.3). `p_im`, `p_em` and `W_c` are the *measured*
+    /// values, including the sensor biases once active; see [`Plant::measured`] for both.
+    pub fn outputs(&self) -> Signals {
+        let mut s = self.true_outputs();
+        let b = self.faults.biases_at(self.t + self.time_tol(self.t));
+        s.p_im += b.p_im;
+        s.p_em += b.p_em;
+        s.W_c += b.W_c;
+        s
+    }
+
+    /// True and measured values of p_im, p_em and W_c at the current time.
+    pub fn measured(&self) -> Measured {
+        let s = self.true_outputs();
+        let b = self.faults.biases_at(self.t + self.time_tol(self.t));
+        Measured {
+            p_im: s.p_im + b.p_im,
+            p_em: s.p_em + b.p_em,
+            W_c: s.W_c + b.W_c,
+            p_im_true: s.p_im,
+            p_em_true: s.p_em,
+            W_c_true: s.W_c,
+        }
+    }
+
+    /// State derivatives at the current time (with the limited-integrator rule).
+    pub fn derivatives(&self) -> State {
+        self.evaluate_now().0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::evaluate;
+    use crate::faults::NEVER;
+
+    const DT: f64 = 0.01;
+
+    fn inputs(n_e: f64, u_delta: f64, u_egr: f64, u_vgt: f64) -> Inputs {
+        Inputs {
+            n_e,
+            u_delta,
+            u_egr,
+            u_vgt,
+        }
+    }
+
+    /// Steps with a 10 ms communication step until the communication point `n` (t = n·10 ms).
+    fn run_to(pl: &mut Plant, n: &mut u64, n_target: u64) {
+        while *n < n_target {
+            pl.do_step(DT).unwrap();
+            *n += 1;
+        }
+    }
+
+    fn rel(got: f64, reference: f64) -> f64 {
+        ((got - reference) / reference).abs()
+    }
+
+    /// (name, value) of the signals in the §6.1 table.
+    fn table_signals(s: &Signals) -> [(&'static str, f64); 15] {
+        [
+            ("p_im", s.p_im),
+            ("p_em", s.p_em),
+            ("X_Oim", s.X_Oim),
+            ("X_Oem", s.X_Oem),
+            ("n_t", s.n_t),
+            ("W_c", s.W_c),
+            ("W_egr", s.W_egr),
+            ("W_t", s.W_t),
+            ("lambda_O", s.lambda_O),
+            ("x_egr", s.x_egr),
+            ("M_e", s.M_e),
+            ("T_em", s.T_em),
+            ("T_e", s.T_e),
+            ("x_r", s.x_r),
+            ("T_1", s.T_1),
+        ]
+    }
+
+    fn compare(label: &str, s: &Signals, reference: [f64; 15], tol: f64) -> f64 {
+        let mut worst: (f64, &str) = (0.0, "");
+        for ((name, v), r) in table_signals(s).iter().zip(reference) {
+            let e = rel(*v, r);
+            if e > worst.0 {
+                worst = (e, name);
+            }
+            assert!(
+                e < tol,
+                "{label} {name}: got {v}, reference {r}, rel err {e:.2e}"
+            );
+        }
+        eprintln!(
+            "{label}: worst relative error {:.2e} ({})",
+            worst.0, worst.1
+        );
+        worst.0
+    }
+
+    const CASE1_BEFORE: [f64; 15] = [
+        149592.1, 153647.5, 0.2250739, 0.1137824, 59779.02, 0.2444666, 0.01389619, 0.2527166,
+        2.090635, 0.05378558, 793.3131, 729.9316, 810.0574, 0.02577702, 313.7504,
+    ];
+    const CASE1_AFTER: [f64; 15] = [
+        155086.4, 160630.1, 0.2232243, 0.1156480, 61617.29, 0.2485542, 0.01888541, 0.2567951,
+        2.146244, 0.07061561, 791.8043, 720.7945, 796.4250, 0.02643663, 313.7260,
+    ];
+    const CASE2_BEFORE: [f64; 15] = [
+        184986.3, 212412.3, 0.1997237, 0.1089755, 68292.28, 0.2345438, 0.08186925, 0.2427938,
+        2.271993, 0.2587417, 769.6197, 690.8051, 749.7100, 0.03122556, 314.6417,
+    ];
+    const CASE2_AFTER: [f64; 15] = [
+        188759.5, 225157.5, 0.1901324, 0.1013061, 68445.88, 0.2202379, 0.1023165, 0.2284822,
+        2.204838, 0.3172068, 760.5237, 692.7278, 750.7461, 0.03245298, 315.2266,
+    ];
+    const CHECK_TIMES: [u64; 10] = [104, 105, 110, 120, 130, 150, 200, 300, 400, 600];
+    const CASE1_WC: [f64; 10] = [
+        0.2444666, 0.2443300, 0.2417792, 0.2396571, 0.2399634, 0.2410381, 0.2432338, 0.2459295,
+        0.2472891, 0.2483047,
+    ];
+    const CASE2_WC: [f64; 10] = [
+        0.2345438, 0.2340820, 0.2263323, 0.2184235, 0.2175660, 0.2178131, 0.2185233, 0.2193895,
+        0.2198260, 0.2201552,
+    ];
+
+    /// Spec §6.1: steady-state init, u_vgt step at t = 1 s, 10 ms communication steps.
+    fn step_test(
+        u_vgt0: f64,
+        u_vgt1: f64,
+        before: [f64; 15],
+        after: [f64; 15],
+        wc: [f64; 10],
+    ) -> f64 {
+        let mut pl = Plant::new();
+        pl.inputs = inputs(1500.0, 110.0, 80.0, u_vgt0);
+        let rep = pl.initialize(0.0).unwrap();
+        assert!(rep.converged, "{rep:?}");
+        assert!(rep.warnings.is_empty(), "{rep:?}");
+        eprintln!(
+            "steady state: settle time {} s, residual {:.2e}",
+            rep.settle_time, rep.residual
+        );
+        let mut n = 0;
+        let mut worst: f64 = 0.0;
+        run_to(&mut pl, &mut n, 100);
+        worst = worst.max(compare("before", &pl.outputs(), before, 1e-5));
+        pl.set_inputs(inputs(1500.0, 110.0, 80.0, u_vgt1));
+        let mut wc_worst: f64 = 0.0;
+        for (k, r) in CHECK_TIMES.iter().zip(wc) {
+            run_to(&mut pl, &mut n, *k);
+            let e = rel(pl.outputs().W_c, r);
+            assert!(
+                e < 1e-5,
+                "W_c at t = {} s: got {}, reference {r}, rel err {e:.2e}",
+                *k as f64 / 100.0,
+                pl.outputs().W_c
+            );
+            wc_worst = wc_worst.max(e);
+        }
+        eprintln!("W_c checkpoints: worst relative error {wc_worst:.2e}");
+        run_to(&mut pl, &mut n, 800);
+        assert!((pl.time() - 8.0).abs() < 1e-12);
+        worst = worst.max(compare("after (t = 8 s)", &pl.outputs(), after, 1e-5));
+        worst.max(wc_worst)
+    }
+
+    #[test]
+    fn step_test_case_1_vgt_75_to_65() {
+        let w = step_test(75.0, 65.0, CASE1_BEFORE, CASE1_AFTER, CASE1_WC);
+        eprintln!("case 1 worst {w:.2e}");
+    }
+
+    #[test]
+    fn step_test_case_2_vgt_30_to_25() {
+        let w = step_test(30.0, 25.0, CASE2_BEFORE, CASE2_AFTER, CASE2_WC);
+        eprintln!("case 2 worst {w:.2e}");
+    }
+
+    /// Spec §6.1 warm-up runs from the Simulink ICs: checkpoints and the "before" columns at
+    /// t = 20 s.
+    #[test]
+    fn warm_up_from_simulink_ics() {
+        let mut pl = Plant {
+            init_steady_state: false,
+            ..Plant::new()
+        };
+        let rep = pl.initialize(0.0).unwrap();
+        assert_eq!(rep.settle_time, 0.0);
+        let mut n = 0;
+        let mut worst: f64 = 0.0;
+        let mut chk = |pl: &Plant, name: &str, v: f64, r: f64| {
+            let e = rel(v, r);
+            assert!(
+                e < 1e-5,
+                "warm-up t = {} {name}: got {v}, reference {r}",
+                pl.time()
+            );
+            worst = worst.max(e);
+        };
+        run_to(&mut pl, &mut n, 5);
+        let s = pl.outputs();
+        chk(&pl, "p_em", s.p_em, 217365.2);
+        chk(&pl, "n_t", s.n_t, 47392.75);
+        run_to(&mut pl, &mut n, 100);
+        let s = pl.outputs();
+        chk(&pl, "p_im", s.p_im, 137457.5);
+        chk(&pl, "W_c", s.W_c, 0.217086);
+        run_to(&mut pl, &mut n, 500);
+        chk(&pl, "n_t", pl.outputs().n_t, 59384.56);
+        eprintln!("warm-up checkpoints: worst relative error {worst:.2e}");
+        run_to(&mut pl, &mut n, 2000);
+        compare(
+            "case 1 warm-up at 20 s vs before column",
+            &pl.outputs(),
+            CASE1_BEFORE,
+            1e-5,
+        );
+        // Case 2 warm-up.
+        let mut pl2 = Plant {
+            init_steady_state: false,
+            inputs: inputs(1500.0, 110.0, 80.0, 30.0),
+            ..Plant::new()
+        };
+        pl2.initialize(0.0).unwrap();
+        let mut n2 = 0;
+        run_to(&mut pl2, &mut n2, 2000);
+        compare(
+            "case 2 warm-up at 20 s vs before column",
+            &pl2.outputs(),
+            CASE2_BEFORE,
+            1e-5,
+        );
+    }
+
+    #[test]
+    fn simulink_ics_initial_outputs() {
+        let mut pl = Plant {
+            init_steady_state: false,
+            ..Plant::new()
+        };
+        pl.initialize(0.0).unwrap();
+        let s = pl.outputs();
+        assert_eq!(s.lambda_O, 0.0);
+        assert!(s.M_e < -100.0);
+        assert_eq!(*pl.state(), State::simulink_initial(&Params::default()));
+        assert_eq!(pl.egr_delay().value_at(0.0), 0.0);
+        assert_eq!(pl.egr_delay().value_at(0.065), 80.0);
+        assert_eq!(pl.vgt_delay().value_at(0.04), 75.0);
+    }
+
+    /// §3.1: the memory is m_next of the step-start evaluation, held over all RK stages, and
+    /// the memory output lags one step.
+    #[test]
+    fn memory_semantics_one_step_lag() {
+        let mut pl = Plant {
+            init_steady_state: false,
+            ..Plant::new()
+        };
+        pl.initialize(0.0).unwrap();
+        let p = Params::default();
+        let (x0, m0) = (*pl.state(), *pl.memory());
+        let u = pl.inputs.saturated();
+        let ev = |x: &State, m: &Memory| {
+            evaluate(
+                &p,
+                &Modes::default(),
+                &ActiveFaults::NONE,
+                x,
+                m,
+                &u,
+                0.0,
+                0.0,
+            )
+        };
+        let (k1, s0, m1) = ev(&x0, &m0);
+        assert_eq!((s0.x_r, s0.T_1), (m0.x_r, m0.t_1));
+        let h = pl.h_max;
+        // Hand-made RK4 step with m0 in every stage.
+        let f = |v: &SVector<f64, 8>| ev(&State::from_vector(v), &m0).0.to_vector();
+        let x1 = State::from_vector(&crate::integrator::rk4_step_from_k1(
+            f,
+            &x0.to_vector(),
+            &k1.to_vector(),
+            h,
+        ))
+        .clamped(&p);
+        pl.do_step(h).unwrap();
+        assert_eq!(*pl.state(), x1);
+        assert_eq!(*pl.memory(), m1);
+        // The memory output at t = h is the previous step's new value.
+        let s1 = pl.outputs();
+        assert_eq!((s1.x_r, s1.T_1), (m1.x_r, m1.t_1));
+        // With a memory updated inside the stages the result would differ.
+        let f_bad = |v: &SVector<f64, 8>| ev(&State::from_vector(v), &m1).0.to_vector();
+        let x_bad = crate::integrator::rk4_step_from_k1(f_bad, &x0.to_vector(), &k1.to_vector(), h);
+        assert_ne!(State::from_vector(&x_bad).clamped(&p), x1);
+        assert_eq!(pl.step_count(), 1);
+    }
+
+    /// §3.2: internal steps are split at t_i + τ (h = 2 ms does not divide τ_degr = 65 ms).
+    #[test]
+    fn breakpoint_splitting() {
+        let mut pl = Plant {
+            h_max: 2e-3,
+            ..Plant::new()
+        };
+        pl.initialize(0.0).unwrap();
+        let mut n = 0;
+        run_to(&mut pl, &mut n, 100);
+        let t1 = pl.time();
+        pl.set_inputs(inputs(1500.0, 110.0, 60.0, 75.0));
+        let b = pl.egr_delay().next_breakpoint_after(t1).unwrap();
+        assert_eq!(b, t1 + 0.065);
+        run_to(&mut pl, &mut n, 106);
+        let s0 = pl.step_count();
+        // The step 1.06 → 1.07 is cut at 1.065: 1.062, 1.064, 1.065, 1.067, 1.069, 1.07.
+        pl.do_step(DT).unwrap();
+        assert_eq!(pl.step_count() - s0, 6);
+        // Without any breakpoint the same interval takes 5 steps.
+        let s1 = pl.step_count();
+        pl.do_step(DT).unwrap();
+        assert_eq!(pl.step_count() - s1, 5);
+        // The delayed command reached the lags exactly at the breakpoint.
+        assert_eq!(pl.egr_delay().value_at(b), 60.0);
+        assert_eq!(pl.egr_delay().value_at(b - 1e-9), 80.0);
+        assert!(pl.derivatives().u_egr1 < 0.0);
+    }
+
+    /// The delays reach the actuators exactly τ after the change: before t_i + τ the lag
+    /// states have not moved at all.
+    #[test]
+    fn delay_reaches_actuator_exactly_after_tau() {
+        let mut pl = Plant::new();
+        pl.initialize(0.0).unwrap();
+        let mut n = 0;
+        run_to(&mut pl, &mut n, 100);
+        let x_before = *pl.state();
+        pl.set_inputs(inputs(1500.0, 110.0, 80.0, 65.0));
+        run_to(&mut pl, &mut n, 104); // t = 1.04 = t_i + τ_dvgt
+        assert_eq!(pl.state().u_vgt_act, x_before.u_vgt_act);
+        pl.do_step(DT).unwrap();
+        assert!(pl.state().u_vgt_act < x_before.u_vgt_act);
+    }
+
+    /// Results do not depend on the communication step when it is a multiple of h.
+    #[test]
+    fn communication_step_independence() {
+        let run = |dt: f64, n: usize| {
+            let mut pl = Plant::new();
+            pl.initialize(0.0).unwrap();
+            let steps_per_s = (1.0 / dt).round() as usize;
+            for i in 0..n {
+                if i == steps_per_s {
+                    pl.set_inputs(inputs(1500.0, 110.0, 70.0, 65.0));
+                }
+                pl.do_step(dt).unwrap();
+            }
+            (*pl.state(), *pl.memory(), pl.time())
+        };
+        let (xa, ma, ta) = run(0.01, 200);
+        let (xb, mb, tb) = run(0.05, 40);
+        let (xc, _, _) = run(0.001, 2000);
+        assert!((ta - 2.0).abs() < 1e-12 && (tb - 2.0).abs() < 1e-12);
+        for ((a, b), c) in xa.to_array().iter().zip(xb.to_array()).zip(xc.to_array()) {
+            assert!((a - b).abs() <= 1e-10 * a.abs().max(1.0), "{a} vs {b}");
+            assert!((a - c).abs() <= 1e-10 * a.abs().max(1.0), "{a} vs {c}");
+        }
+        assert!((ma.t_1 - mb.t_1).abs() < 1e-9);
+    }
+
+    fn faulty_pair(f: Faults, u: Inputs) -> (Plant, Plant) {
+        let mut nominal = Plant {
+            inputs: u,
+            ..Plant::new()
+        };
+        nominal.initialize(0.0).unwrap();
+        let mut faulty = Plant {
+            faults: f,
+            inputs: u,
+            ..Plant::new()
+        };
+        faulty.initialize(0.0).unwrap();
+        (nominal, faulty)
+    }
+
+    fn nominal_outputs_at_same_state(pl: &Plant) -> Signals {
+        let mut c = pl.clone();
+        c.faults = Faults::default();
+        c.egr_stuck_cmd = None;
+        c.vgt_stuck_cmd = None;
+        c.outputs()
+    }
+
+    #[test]
+    fn egr_and_vgt_flow_faults_act_exactly_from_onset() {
+        let f = Faults {
+            egr_flow: 0.1,
+            egr_flow_time: 2.0005,
+            vgt_flow: -0.2,
+            vgt_flow_time: 2.0005,
+            ..Faults::default()
+        };
+        let (mut nom, mut fl) = faulty_pair(f, inputs(1500.0, 110.0, 80.0, 75.0));
+        for _ in 0..200 {
+            nom.do_step(DT).unwrap();
+            fl.do_step(DT).unwrap();
+        }
+        assert_eq!(fl.state(), nom.state());
+        let s = fl.outputs();
+        assert_eq!(s.W_egr, nom.outputs().W_egr);
+        // Cut at the onset inside the communication step: the state at the onset is the
+        // no-fault state, and from there the flows change by exactly the fault factors.
+        let mut fl2 = fl.clone();
+        fl.do_step(0.0005).unwrap();
+        nom.do_step(0.0005).unwrap();
+        assert_eq!(fl.state(), nom.state());
+        let (sf, sn) = (fl.outputs(), nominal_outputs_at_same_state(&fl));
+        assert!(
+            rel(sf.W_egr, 1.1 * sn.W_egr) < 1e-14,
+            "{} {}",
+            sf.W_egr,
+            sn.W_egr
+        );
+        assert!(rel(sf.W_t, 0.8 * sn.W_t) < 1e-14);
+        // One communication step across the onset equals two steps meeting at it.
+        fl2.do_step(DT).unwrap();
+        fl.do_step(DT - 0.0005).unwrap();
+        for (a, b) in fl.state().to_array().iter().zip(fl2.state().to_array()) {
+            assert!((a - b).abs() <= 1e-12 * a.abs().max(1.0));
+        }
+        nom.do_step(DT - 0.0005).unwrap();
+        assert!(fl.state().p_im != nom.state().p_im);
+    }
+
+    #[test]
+    fn egr_leak_flows_with_closed_valve() {
+        let f = Faults {
+            egr_leak: 0.005,
+            egr_leak_time: 1.0,
+            ..Faults::default()
+        };
+        let (mut nom, mut fl) = faulty_pair(f, inputs(1500.0, 110.0, 0.0, 75.0));
+        for _ in 0..99 {
+            fl.do_step(DT).unwrap();
+            nom.do_step(DT).unwrap();
+        }
+        assert_eq!(fl.outputs().W_egr, 0.0);
+        fl.do_step(DT).unwrap();
+        nom.do_step(DT).unwrap();
+        assert_eq!(fl.state(), nom.state());
+        assert_eq!(fl.outputs().W_egr, 0.005);
+        for _ in 0..100 {
+            fl.do_step(DT).unwrap();
+        }
+        assert_eq!(fl.outputs().W_egr, 0.005);
+        assert!(fl.outputs().x_egr > 0.0);
+    }
+
+    #[test]
+    fn stuck_actuators_hold_their_position() {
+        // With actuator dynamics: the lag states freeze at onset.
+        let f = Faults {
+            egr_stuck_time: 1.0,
+            vgt_stuck_time: 1.0,
+            ..Faults::default()
+        };
+        let (_, mut fl) = faulty_pair(f, inputs(1500.0, 110.0, 80.0, 75.0));
+        for _ in 0..100 {
+            fl.do_step(DT).unwrap();
+        }
+        let s0 = fl.outputs();
+        fl.set_inputs(inputs(1500.0, 110.0, 30.0, 40.0));
+        for _ in 0..100 {
+            fl.do_step(DT).unwrap();
+            let s = fl.outputs();
+            assert_eq!((s.u_egr_act, s.u_vgt_act), (s0.u_egr_act, s0.u_vgt_act));
+        }
+        assert_eq!(fl.outputs().u_egr, 30.0);
+        // Without actuator dynamics: the saturated command at onset is held.
+        let f = Faults {
+            egr_stuck_time: 0.5,
+            vgt_stuck_time: 0.5,
+            ..Faults::default()
+        };
+        let mut pl = Plant {
+            faults: f,
+            modes: Modes {
+                egr_actuator_dynamics: false,
+                vgt_actuator_dynamics: false,
+                converged_loop: false,
+            },
+            inputs: inputs(1500.0, 110.0, 120.0, 10.0), // saturated to 100 / 20
+            ..Plant::new()
+        };
+        pl.initialize(0.0).unwrap();
+        for i in 0..100 {
+            if i == 50 {
+                pl.set_inputs(inputs(1500.0, 110.0, 50.0, 60.0));
+            }
+            pl.do_step(DT).unwrap();
+        }
+        let s = pl.outputs();
+        assert_eq!((s.u_egr_act, s.u_vgt_act), (100.0, 20.0));
+        // A serialized/restored plant keeps the capture.
+        let back: Plant = serde_json::from_str(&serde_json::to_string(&pl).unwrap()).unwrap();
+        assert_eq!(back.outputs().u_vgt_act, 20.0);
+        // Never stuck by default.
+        assert_eq!(Faults::default().vgt_stuck_time, NEVER);
+    }
+
+    #[test]
+    fn actuator_offsets_shift_effective_positions() {
+        let f = Faults {
+            egr_offset: 5.0,
+            egr_offset_time: 1.0,
+            vgt_offset: -7.0,
+            vgt_offset_time: 1.0,
+            ..Faults::default()
+        };
+        let (_, mut fl) = faulty_pair(f, inputs(1500.0, 110.0, 50.0, 60.0));
+        for _ in 0..99 {
+            fl.do_step(DT).unwrap();
+        }
+        let before = fl.outputs();
+        assert!(rel(before.u_egr_act, 50.0) < 1e-9 && rel(before.u_vgt_act, 60.0) < 1e-9);
+        fl.do_step(DT).unwrap();
+        let (s, sn) = (fl.outputs(), nominal_outputs_at_same_state(&fl));
+        assert!((s.u_egr_act - (sn.u_egr_act + 5.0)).abs() < 1e-12);
+        assert!((s.u_vgt_act - (sn.u_vgt_act - 7.0)).abs() < 1e-12);
+        assert!(s.W_egr > sn.W_egr);
+    }
+
+    #[test]
+    fn sensor_biases_change_measured_not_true_values() {
+        let f = Faults {
+            p_im_bias: 1000.0,
+            p_im_bias_time: 1.0,
+            p_em_bias: -2000.0,
+            p_em_bias_time: 1.0,
+            W_c_bias: 0.01,
+            W_c_bias_time: 1.5,
+            ..Faults::default()
+        };
+        let (mut nom, mut fl) = faulty_pair(f, inputs(1500.0, 110.0, 80.0, 75.0));
+        for i in 0..200 {
+            nom.do_step(DT).unwrap();
+            fl.do_step(DT).unwrap();
+            assert_eq!(fl.state(), nom.state());
+            let (mf, sn) = (fl.measured(), nom.outputs());
+            assert_eq!(
+                (mf.p_im_true, mf.p_em_true, mf.W_c_true),
+                (sn.p_im, sn.p_em, sn.W_c)
+            );
+            let t = (i + 1) as f64 * DT;
+            let bim = if t > 1.0 - 1e-9 { 1000.0 } else { 0.0 };
+            let bwc = if t > 1.5 - 1e-9 { 0.01 } else { 0.0 };
+            assert_eq!(mf.p_im, sn.p_im + bim);
+            assert_eq!(fl.outputs().p_im, sn.p_im + bim);
+            assert_eq!(fl.outputs().W_c, sn.W_c + bwc);
+            assert_eq!(fl.true_outputs().p_im, sn.p_im);
+        }
+        assert_eq!(fl.outputs().p_em, nom.outputs().p_em - 2000.0);
+    }
+
+    #[test]
+    fn invalid_configuration_is_rejected() {
+        let mut pl = Plant {
+            h_max: 6e-3,
+            ..Plant::new()
+        };
+        assert!(pl.initialize(0.0).unwrap_err().contains("h_max"));
+        pl.h_max = 0.0;
+        assert!(pl.initialize(0.0).is_err());
+        pl.h_max = 3e-3;
+        let rep = pl.initialize(0.0).unwrap();
+        assert!(rep.warnings.iter().any(|w| w.contains("h_max")));
+        let mut pl = Plant {
+            faults: Faults {
+                egr_leak: -1.0,
+                ..Faults::default()
+            },
+            ..Plant::new()
+        };
+        assert_eq!(
+            pl.initialize(0.0).unwrap_err(),
+            "fault_egr_leak must be >= 0 kg/s, got -1"
+        );
+        let mut pl = Plant::new();
+        pl.params.V_em = -1.0;
+        assert!(pl.initialize(0.0).unwrap_err().contains("V_em"));
+        let mut pl = Plant::new();
+        assert!(pl.do_step(DT).unwrap_err().contains("initialize"));
+        pl.inputs.n_e = 2500.0;
+        let rep = pl.initialize(0.0).unwrap();
+        assert!(rep.warnings.iter().any(|w| w.contains("n_e")), "{rep:?}");
+        // Non-finite inputs: rejected at set time or at the latest by do_step.
+        assert!(
+            pl.try_set_inputs(inputs(f64::NAN, 110.0, 80.0, 75.0))
+                .is_err()
+        );
+        pl.set_inputs(inputs(1500.0, 110.0, f64::INFINITY, 75.0));
+        assert_eq!(pl.inputs.u_egr, 80.0);
+        assert!(pl.do_step(DT).unwrap_err().contains("u_egr"));
+        pl.set_inputs(inputs(1500.0, 110.0, 80.0, 75.0));
+        pl.do_step(DT).unwrap();
+        assert!(pl.do_step(-1.0).is_err());
+    }
+
+    /// Pseudo-random excitation over the whole input envelope (and beyond, saturated): no
+    /// NaN, no error.
+    #[test]
+    fn random_excitation_stays_finite() {
+        let mut seed: u64 = 0x2545F4914F6CDD1D;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for modes in [
+            Modes::default(),
+            Modes {
+                egr_actuator_dynamics: false,
+                vgt_actuator_dynamics: false,
+                converged_loop: true,
+            },
+        ] {
+            let mut pl = Plant {
+                modes,
+                ..Plant::new()
+            };
+            pl.initialize(0.0).unwrap();
+            for k in 0..1500 {
+                if k % 20 == 0 {
+                    pl.set_inputs(inputs(
+                        400.0 + 1700.0 * rnd(),
+                        -5.0 + 265.0 * rnd(),
+                        -10.0 + 120.0 * rnd(),
+                        10.0 + 100.0 * rnd(),
+                    ));
+                }
+                pl.do_step(DT).unwrap();
+                let s = pl.outputs();
+                for (name, v) in table_signals(&s) {
+                    assert!(v.is_finite(), "{name} at t = {}", pl.time());
+                }
+                assert!(pl.state().is_finite());
+            }
+        }
+    }
+
+    #[test]
+    fn serialized_plant_continues_bit_identically() {
+        let mut pl = Plant::new();
+        pl.faults.egr_flow = 0.2;
+        pl.faults.egr_flow_time = 1.234;
+        pl.initialize(0.0).unwrap();
+        for _ in 0..100 {
+            pl.do_step(DT).unwrap();
+        }
+        pl.set_inputs(inputs(1400.0, 120.0, 60.0, 55.0));
+        pl.do_step(DT).unwrap();
+        let json = serde_json::to_string(&pl).unwrap();
+        let mut back: Plant = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.time(), pl.time());
+        for _ in 0..100 {
+            pl.do_step(DT).unwrap();
+            back.do_step(DT).unwrap();
+        }
+        assert_eq!(back.state(), pl.state());
+        assert_eq!(back.memory(), pl.memory());
+        assert_eq!(back.outputs(), pl.outputs());
+    }
+
+    #[test]
+    fn time_does_not_drift_and_ends_exactly() {
+        let mut pl = Plant::new();
+        pl.initialize(2.5).unwrap();
+        pl.do_step_to(2.5 + 0.0123).unwrap();
+        assert_eq!(pl.time(), 2.5 + 0.0123);
+        assert_eq!(pl.step_count(), 13); // 12 steps of 1 ms + one of 0.3 ms
+        pl.do_step(0.0).unwrap();
+        assert_eq!(pl.time(), 2.5 + 0.0123);
+    }
+}
