@@ -285,9 +285,14 @@ impl<T: Slave> Instance<T> {
         write: impl Fn(&Kind<T>, &mut T, V) -> crate::SetResult,
     ) -> CallResult {
         let initialized = matches!(self.state, ModelState::StepComplete);
-        // Pass 1: check everything, change nothing.
+        let vars = T::variables();
+        // Pass 1: check everything, change nothing; remember the rows.
+        let mut rows: Olds<u32> = Olds::new(vrs.len());
         for (vr, v) in vrs.iter().zip(values) {
-            let var = self.var(*vr)?;
+            let Some(row) = self.index.row(*vr) else {
+                return Err(Failure::error(format!("unknown value reference {vr}")));
+            };
+            let var = &vars[row];
             if var.base_type() != want {
                 return Err(Failure::error(format!(
                     "variable '{}' (vr {vr}) is a {}, not a {}",
@@ -304,15 +309,16 @@ impl<T: Slave> Instance<T> {
                 };
                 return Err(Failure::error(format!("cannot set '{}' (vr {vr}): {why}", var.name)));
             }
-            check(&var.kind, *v).map_err(|e| {
-                Failure::error(format!("cannot set '{}' (vr {vr}) to {v:?}: {e}", var.name))
-            })?;
+            if let Err(e) = check(&var.kind, *v) {
+                return Err(Failure::error(format!("cannot set '{}' (vr {vr}) to {v:?}: {e}", var.name)));
+            }
+            rows.push(row as u32);
         }
         // Pass 2: apply, rolling back on a model-level rejection so that nothing is lost.
         let mut olds = Olds::new(vrs.len());
         let mut warned = false;
-        for (k, (vr, v)) in vrs.iter().zip(values).enumerate() {
-            let var = self.var(*vr)?;
+        for (&row, v) in rows.as_slice().iter().zip(values) {
+            let var = &vars[row as usize];
             let old = read(&var.kind, &self.model).unwrap_or_default();
             match write(&var.kind, &mut self.model, *v) {
                 Ok(None) => {}
@@ -321,14 +327,12 @@ impl<T: Slave> Instance<T> {
                     self.logger.warning(&format!("'{}': {w}", var.name));
                 }
                 Err(e) => {
-                    for (j, o) in olds.as_slice().iter().enumerate().rev() {
-                        let prev = self.var(vrs[j])?;
-                        let _ = write(&prev.kind, &mut self.model, *o);
+                    for (&r, o) in rows.as_slice().iter().zip(olds.as_slice()).rev() {
+                        let _ = write(&vars[r as usize].kind, &mut self.model, *o);
                     }
-                    let _ = k;
                     return Err(Failure::error(format!(
-                        "cannot set '{}' (vr {vr}) to {v:?}: {e}",
-                        var.name
+                        "cannot set '{}' (vr {}) to {v:?}: {e}",
+                        var.name, var.vr
                     )));
                 }
             }

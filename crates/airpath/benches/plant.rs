@@ -29,26 +29,57 @@ fn vr(name: &str) -> u32 {
 }
 
 fn main() {
-    // --- one RHS evaluation ---------------------------------------------------------------
+    // --- one RHS evaluation, over states of a real transient --------------------------
+    // The states of a VGT step test (case 2 of spec §6.1, 30 -> 25 % at 1 s), one every 10 ms,
+    // evaluated in turn, so that nothing can be hoisted out of the loop.
     let mut plant = Plant::new();
+    plant.inputs.u_vgt = 30.0;
     plant.initialize(0.0).expect("initialize");
+    let mut points: Vec<(airpath::State, Memory, airpath::Inputs, f64, f64)> = Vec::new();
+    for k in 0..800 {
+        if k == 100 {
+            let mut u = plant.inputs;
+            u.u_vgt = 25.0;
+            plant.set_inputs(u);
+        }
+        let u = plant.inputs.saturated();
+        let s = plant.outputs();
+        points.push((*plant.state(), *plant.memory(), u, s.u_egr, s.u_vgt_act));
+        plant.do_step(0.01).expect("step");
+    }
     let p = Params::default();
     let d = Derived::new(&p);
     let modes = Modes::default();
-    let x = *plant.state();
-    let m: Memory = *plant.memory();
-    let u = plant.inputs.saturated();
     let n_eval = 2_000_000;
     let t_eval = best_of(5, || {
         let t0 = Instant::now();
         let mut acc = 0.0;
         for i in 0..n_eval {
-            let mut xi = x;
-            xi.p_im += (i & 7) as f64; // defeat hoisting
-            let (dx, _, _) = airpath::evaluate_with(&d, &modes, &ActiveFaults::NONE, black_box(&xi), &m, &u, u.u_egr, u.u_vgt);
-            acc += dx.p_im;
+            let (x, m, u, ue, uv) = black_box(&points[i % points.len()]);
+            let (dx, _, mn) = airpath::evaluate_with(&d, &modes, &ActiveFaults::NONE, x, m, u, *ue, *uv);
+            acc += dx.p_im + mn.t_1;
         }
         black_box(acc);
+        t0.elapsed().as_secs_f64() / n_eval as f64
+    });
+    // The same, but each evaluation needs the whole result of the previous one, as each RK4
+    // stage needs the whole previous stage: the latency of one evaluation rather than the
+    // throughput of independent ones that the CPU can overlap.
+    let t_eval_chain = best_of(5, || {
+        let t0 = Instant::now();
+        let mut carry = 0.0;
+        for i in 0..n_eval {
+            let (x, m, u, ue, uv) = black_box(&points[i % points.len()]);
+            let mut xi = *x;
+            xi.p_im += carry;
+            xi.p_em += carry;
+            xi.x_oim += carry;
+            xi.x_oem += carry;
+            xi.omega_t += carry;
+            let (dx, _, mn) = airpath::evaluate_with(&d, &modes, &ActiveFaults::NONE, &xi, m, u, *ue, *uv);
+            carry = (dx.p_im + dx.p_em + dx.x_oim + dx.x_oem + dx.omega_t + mn.t_1) * 0.0;
+        }
+        black_box(carry);
         t0.elapsed().as_secs_f64() / n_eval as f64
     });
 
@@ -101,10 +132,12 @@ fn main() {
     let t_set20 = per_call(&mut || { inst.call(Call::SetReal, |i| i.set_real(black_box(&faults20), black_box(&cur))); });
 
     println!("DieselAirPath in-process benchmark (release, best of 5)");
-    println!("  RHS evaluation (evaluate_with)          : {:8.1} ns", t_eval * 1e9);
+    println!("  RHS evaluation, independent (throughput): {:8.1} ns", t_eval * 1e9);
+    println!("  RHS evaluation, dependent chain (latency): {:7.1} ns", t_eval_chain * 1e9);
     println!("  doStep, 10 ms at h_max = 1 ms           : {:8.2} us   (target <= 20 us)", t_step * 1e6);
     println!("  RHS evaluations per doStep              : {:8.0}", evals_per_step);
-    println!("  overhead doStep / (evals x RHS cost)    : {:8.3}      (target <= 1.3)", t_step / (evals_per_step * t_eval));
+    println!("  overhead doStep / (evals x RHS latency) : {:8.3}      (target <= 1.3)", t_step / (evals_per_step * t_eval_chain));
+    println!("  overhead doStep / (evals x RHS throughput): {:6.3}", t_step / (evals_per_step * t_eval));
     println!("  heap allocations in {n_steps} doSteps   : {allocs:8}      (target 0)");
     println!("  simulated seconds per wall second       : {:8.0}", n_steps as f64 * h / wall);
     println!("  fmi2GetReal, 4 values                   : {:8.1} ns   (target <= 100 ns)", t_get4 * 1e9);

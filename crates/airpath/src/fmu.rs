@@ -162,9 +162,10 @@ macro_rules! param {
     };
 }
 
-/// A tunable fault parameter, validated like the model parameters.
+/// A tunable fault parameter; its lower bound (flow factor 1 + Δ >= 0, leak >= 0) is declared
+/// in the table, so the plumbing checks it and modelDescription.xml shows it.
 macro_rules! fault {
-    ($vr:expr, $name:expr, $f:ident, $unit:expr, $desc:expr) => {
+    ($vr:expr, $name:expr, $f:ident, $unit:expr, $min:expr, $desc:expr) => {
         Var {
             vr: $vr,
             name: $name,
@@ -173,16 +174,11 @@ macro_rules! fault {
             variability: Variability::Tunable,
             kind: Kind::Real {
                 unit: $unit,
-                min: None,
+                min: $min,
                 max: None,
                 get: |m: &DieselAirPath| m.plant.faults.$f,
                 set: Some(|m: &mut DieselAirPath, v| {
-                    let old = m.plant.faults.$f;
                     m.plant.faults.$f = v;
-                    if let Err(e) = m.plant.faults.validate() {
-                        m.plant.faults.$f = old;
-                        return Err(e);
-                    }
                     Ok(None)
                 }),
             },
@@ -338,24 +334,24 @@ pub static VARIABLES: &[Var<DieselAirPath>] = &[
     param!(381, "c_fricVec[1]", [c_fricVec[0]], Some("bar"), "Friction mean effective pressure polynomial in n_e/1000 (highest power first), [c_fric1, c_fric2, c_fric3] [bar] — element 1"),
     param!(382, "c_fricVec[2]", [c_fricVec[1]], Some("bar"), "Friction mean effective pressure polynomial in n_e/1000 (highest power first), [c_fric1, c_fric2, c_fric3] [bar] — element 2"),
     param!(383, "c_fricVec[3]", [c_fricVec[2]], Some("bar"), "Friction mean effective pressure polynomial in n_e/1000 (highest power first), [c_fric1, c_fric2, c_fric3] [bar] — element 3"),
-    fault!(400, "fault_egr_flow", egr_flow, None, "EGR flow fault: from fault_egr_flow_time the EGR valve flow is (1 + value) times nominal (+0.1 = 10 % over-flow; thesis §6.4 fault class)"),
-    fault!(401, "fault_egr_flow_time", egr_flow_time, Some("s"), "Onset time of fault_egr_flow"),
-    fault!(402, "fault_vgt_flow", vgt_flow, None, "VGT flow fault: from fault_vgt_flow_time the turbine flow W_t is (1 + value) times nominal"),
-    fault!(403, "fault_vgt_flow_time", vgt_flow_time, Some("s"), "Onset time of fault_vgt_flow"),
-    fault!(404, "fault_egr_leak", egr_leak, Some("kg/s"), "Additive EGR leakage flow, flows even with the valve closed (thesis: 0.065 and 0.07 kg/s)"),
-    fault!(405, "fault_egr_leak_time", egr_leak_time, Some("s"), "Onset time of fault_egr_leak"),
-    fault!(406, "fault_egr_stuck_time", egr_stuck_time, Some("s"), "EGR valve jams from this time: its position stays where it was (default 1e9 = never)"),
-    fault!(407, "fault_vgt_stuck_time", vgt_stuck_time, Some("s"), "VGT jams from this time: its position stays where it was (default 1e9 = never)"),
-    fault!(408, "fault_egr_offset", egr_offset, Some("%"), "Additive offset on the effective EGR position"),
-    fault!(409, "fault_egr_offset_time", egr_offset_time, Some("s"), "Onset time of fault_egr_offset"),
-    fault!(410, "fault_vgt_offset", vgt_offset, Some("%"), "Additive offset on the effective VGT position"),
-    fault!(411, "fault_vgt_offset_time", vgt_offset_time, Some("s"), "Onset time of fault_vgt_offset"),
-    fault!(412, "fault_p_im_bias", p_im_bias, Some("Pa"), "Additive bias of the p_im sensor (output p_im; p_im_true is unaffected)"),
-    fault!(413, "fault_p_im_bias_time", p_im_bias_time, Some("s"), "Onset time of fault_p_im_bias"),
-    fault!(414, "fault_p_em_bias", p_em_bias, Some("Pa"), "Additive bias of the p_em sensor"),
-    fault!(415, "fault_p_em_bias_time", p_em_bias_time, Some("s"), "Onset time of fault_p_em_bias"),
-    fault!(416, "fault_W_c_bias", W_c_bias, Some("kg/s"), "Additive bias of the W_c sensor"),
-    fault!(417, "fault_W_c_bias_time", W_c_bias_time, Some("s"), "Onset time of fault_W_c_bias"),
+    fault!(400, "fault_egr_flow", egr_flow, None, Some(-1.0), "EGR flow fault: from fault_egr_flow_time the EGR valve flow is (1 + value) times nominal (+0.1 = 10 % over-flow; thesis §6.4 fault class)"),
+    fault!(401, "fault_egr_flow_time", egr_flow_time, Some("s"), None, "Onset time of fault_egr_flow"),
+    fault!(402, "fault_vgt_flow", vgt_flow, None, Some(-1.0), "VGT flow fault: from fault_vgt_flow_time the turbine flow W_t is (1 + value) times nominal"),
+    fault!(403, "fault_vgt_flow_time", vgt_flow_time, Some("s"), None, "Onset time of fault_vgt_flow"),
+    fault!(404, "fault_egr_leak", egr_leak, Some("kg/s"), Some(0.0), "Additive EGR leakage flow, flows even with the valve closed (thesis: 0.065 and 0.07 kg/s)"),
+    fault!(405, "fault_egr_leak_time", egr_leak_time, Some("s"), None, "Onset time of fault_egr_leak"),
+    fault!(406, "fault_egr_stuck_time", egr_stuck_time, Some("s"), None, "EGR valve jams from this time: its position stays where it was (default 1e9 = never)"),
+    fault!(407, "fault_vgt_stuck_time", vgt_stuck_time, Some("s"), None, "VGT jams from this time: its position stays where it was (default 1e9 = never)"),
+    fault!(408, "fault_egr_offset", egr_offset, Some("%"), None, "Additive offset on the effective EGR position"),
+    fault!(409, "fault_egr_offset_time", egr_offset_time, Some("s"), None, "Onset time of fault_egr_offset"),
+    fault!(410, "fault_vgt_offset", vgt_offset, Some("%"), None, "Additive offset on the effective VGT position"),
+    fault!(411, "fault_vgt_offset_time", vgt_offset_time, Some("s"), None, "Onset time of fault_vgt_offset"),
+    fault!(412, "fault_p_im_bias", p_im_bias, Some("Pa"), None, "Additive bias of the p_im sensor (output p_im; p_im_true is unaffected)"),
+    fault!(413, "fault_p_im_bias_time", p_im_bias_time, Some("s"), None, "Onset time of fault_p_im_bias"),
+    fault!(414, "fault_p_em_bias", p_em_bias, Some("Pa"), None, "Additive bias of the p_em sensor"),
+    fault!(415, "fault_p_em_bias_time", p_em_bias_time, Some("s"), None, "Onset time of fault_p_em_bias"),
+    fault!(416, "fault_W_c_bias", W_c_bias, Some("kg/s"), None, "Additive bias of the W_c sensor"),
+    fault!(417, "fault_W_c_bias_time", W_c_bias_time, Some("s"), None, "Onset time of fault_W_c_bias"),
     Var {
         vr: 500,
         name: "h_max",
