@@ -1,6 +1,7 @@
 """DieselAirPath.fmu through fmpy (and libcosimpy): standard conformance, the published step
 tests of spec §6.1, fault injection, FMU state, independence of instances."""
 
+import pathlib
 import subprocess
 import zipfile
 
@@ -24,6 +25,11 @@ def test_archive_layout_and_exported_symbols(plant_fmu, tmp_path):
     with zipfile.ZipFile(plant_fmu) as z:
         names = sorted(z.namelist())
         assert names == ["binaries/linux64/DieselAirPath.so", "documentation/index.html", "modelDescription.xml"]
+        assert all(i.date_time == (1980, 1, 1, 0, 0, 0) for i in z.infolist()), "fixed timestamps (reproducible)"
+        committed = (pathlib.Path(__file__).resolve().parents[2] / "modelDescription" / "DieselAirPath.xml").read_bytes()
+        assert z.read("modelDescription.xml") == committed
+        doc = z.read("documentation/index.html").decode()
+        assert "fault_egr_leak" in doc and "spec K5" in doc
         z.extractall(tmp_path)
     out = subprocess.run(["nm", "-D", "--defined-only", str(tmp_path / "binaries/linux64/DieselAirPath.so")],
                          capture_output=True, text=True, check=True).stdout
