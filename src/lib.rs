@@ -17,6 +17,7 @@
 
 #![deny(missing_docs, unsafe_op_in_unsafe_fn)]
 
+#[cfg(feature = "alloc-counter")]
 pub mod alloc_counter;
 pub mod export;
 pub mod ffi;

@@ -1,0 +1,112 @@
+"""Closed-loop part of the main job: every algorithm of AirPathFTC.fmu on the thesis scenarios
+F0-F4 (spec controller.md §4) with DieselAirPath.fmu, under fmpy co-simulation at 10 ms.
+
+Writes <out>/closed_loop_metrics.md and .csv (the spec §5 metrics, algorithm x scenario),
+<out>/closed_loop_<scenario>.png (thesis-style figures: W_c and p_em against their set-points,
+u_egr and u_vgt, fault estimates against the injected faults) and
+<out>/closed_loop_<scenario>_<algorithm>.csv for the figure's algorithms.
+"""
+
+import argparse
+import csv
+import pathlib
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from dieselcosim.cosim import ALGORITHMS, SCENARIOS, closed_loop, format_table, metrics
+
+FIG_ALGS = ["STA", "CESTA_L2", "ISM_ADAPTIVE"]
+
+
+def figure(runs, scen, path):
+    fig, axes = plt.subplots(4, 2, figsize=(13, 12), sharex=True)
+    for alg in FIG_ALGS:
+        r = runs[alg]
+        t = r["t"]
+        axes[0, 0].plot(t, r["W_c"], lw=0.8, label=alg)
+        axes[0, 1].plot(t, r["p_em"] * 1e-5, lw=0.8, label=alg)
+        axes[1, 0].plot(t, r["lambda_O"], lw=0.8, label=alg)
+        axes[1, 1].plot(t, r["x_egr"], lw=0.8, label=alg)
+        axes[2, 0].plot(t, r["u_egr"], lw=0.8, label=alg)
+        axes[2, 1].plot(t, r["u_vgt"], lw=0.8, label=alg)
+        axes[3, 0].plot(t, r["Delta_hat_egr"], lw=0.8, label=alg)
+        axes[3, 1].plot(t, r["Delta_hat_vgt"], lw=0.8, label=alg)
+        if alg == FIG_ALGS[-1]:
+            axes[3, 0].plot(t, r["leak_hat_egr"] / 0.065, lw=0.8, ls=":", label=f"{alg} leak_hat/0.065")
+    r = runs[FIG_ALGS[0]]
+    axes[0, 0].plot(r["t"], r["W_c_ref"], "k--", lw=0.8, label="W_c_ref")
+    axes[0, 1].plot(r["t"], r["p_em_ref"] * 1e-5, "k--", lw=0.8, label="p_em_ref")
+    axes[1, 0].plot(r["t"], r["lambda_O_ref"], "k--", lw=0.8, label="lambda_O_ref")
+    axes[1, 1].plot(r["t"], r["x_egr_ref"], "k--", lw=0.8, label="x_egr_ref")
+    inj = {"egr": np.zeros_like(r["t"]), "vgt": np.zeros_like(r["t"])}
+    for act, onset, value in SCENARIOS[scen][1]:
+        if act in inj:
+            inj[act][r["t"] >= onset] = value
+        else:
+            axes[3, 0].plot(r["t"], np.where(r["t"] >= onset, 1.0, 0.0), "r:", lw=0.8, label="leak (scaled)")
+    axes[3, 0].plot(r["t"], inj["egr"], "k--", lw=0.8, label="injected")
+    axes[3, 1].plot(r["t"], inj["vgt"], "k--", lw=0.8, label="injected")
+    labels = ["W_c [kg/s]", "p_em [bar]", "lambda_O [-]", "x_egr [-]", "u_egr [%]", "u_vgt [%]",
+              "Delta_hat_egr [-]", "Delta_hat_vgt [-]"]
+    for ax, lab in zip(axes.flat, labels):
+        ax.set_ylabel(lab)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle(f"Closed loop AirPathFTC + DieselAirPath, scenario {scen}, Ts = 10 ms")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def write_run_csv(path, r):
+    names = ["W_c", "W_c_ref", "p_em", "p_em_ref", "lambda_O", "lambda_O_ref", "x_egr", "x_egr_ref", "u_egr", "u_vgt",
+             "Delta_hat_egr", "Delta_hat_vgt", "leak_hat_egr", "fault_egr", "fault_vgt", "fault_leak", "sat_egr",
+             "sat_vgt", "n_e", "u_delta"]
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["t"] + names)
+        for k in range(0, len(r["t"]), 5):
+            w.writerow([f"{r['t'][k]:.2f}"] + [f"{float(r[n][k]):.8g}" for n in names])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--out", default="out")
+    ap.add_argument("--algorithms", nargs="*", default=ALGORITHMS)
+    args = ap.parse_args()
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    t0 = time.perf_counter()
+    for scen in SCENARIOS:
+        runs = {}
+        for alg in args.algorithms:
+            r = closed_loop(alg, scen)
+            runs[alg] = r
+            rows.append((alg, scen, metrics(r)))
+        if all(a in runs for a in FIG_ALGS):
+            figure(runs, scen, out / f"closed_loop_{scen}.png")
+            for alg in FIG_ALGS:
+                write_run_csv(out / f"closed_loop_{scen}_{alg}.csv", runs[alg])
+    wall = time.perf_counter() - t0
+    rows.sort(key=lambda x: (args.algorithms.index(x[0]), x[1]))
+    table = format_table(rows)
+    (out / "closed_loop_metrics.md").write_text(
+        f"# Closed-loop metrics (fmpy co-simulation, Ts = 10 ms, 180 s profile)\n\n{table}\n")
+    with open(out / "closed_loop_metrics.csv", "w", newline="") as fh:
+        keys = sorted({k for _, _, m in rows for k in m})
+        w = csv.writer(fh)
+        w.writerow(["algorithm", "scenario"] + keys)
+        for alg, scen, m in rows:
+            w.writerow([alg, scen] + [m.get(k, "") for k in keys])
+    print(table)
+    print(f"{len(rows)} closed-loop runs of 180 s in {wall:.1f} s wall "
+          f"({wall / len(rows):.2f} s per run); wrote {out}/closed_loop_*")
+
+
+if __name__ == "__main__":
+    main()
