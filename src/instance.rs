@@ -145,11 +145,7 @@ impl<V: Copy + Default> Olds<V> {
 impl<T: Slave> Instance<T> {
     /// `fmi2Instantiate` in safe Rust: checks the GUID and builds the model. A refusal is
     /// logged through `logger` and returned as the message.
-    pub fn new(
-        logger: Logger,
-        guid: Option<&str>,
-        resource_dir: Option<PathBuf>,
-    ) -> Result<Self, String> {
+    pub fn new(logger: Logger, guid: Option<&str>, resource_dir: Option<PathBuf>) -> Result<Self, String> {
         let expected = crate::guid::<T>();
         let fail = |logger: &Logger, msg: String| {
             logger.error(&msg);
@@ -330,10 +326,7 @@ impl<T: Slave> Instance<T> {
                     for (&r, o) in rows.as_slice().iter().zip(olds.as_slice()).rev() {
                         let _ = write(&vars[r as usize].kind, &mut self.model, *o);
                     }
-                    return Err(Failure::error(format!(
-                        "cannot set '{}' (vr {}) to {v:?}: {e}",
-                        var.name, var.vr
-                    )));
+                    return Err(Failure::error(format!("cannot set '{}' (vr {}) to {v:?}: {e}", var.name, var.vr)));
                 }
             }
             olds.push(old);
@@ -392,15 +385,15 @@ impl<T: Slave> Instance<T> {
                     return Err("value is not finite".into());
                 }
                 if let Kind::Real { min, max, .. } = k {
-                    if let Some(lo) = min {
-                        if v < *lo {
-                            return Err(format!("below its minimum {lo}"));
-                        }
+                    if let Some(lo) = min
+                        && v < *lo
+                    {
+                        return Err(format!("below its minimum {lo}"));
                     }
-                    if let Some(hi) = max {
-                        if v > *hi {
-                            return Err(format!("above its maximum {hi}"));
-                        }
+                    if let Some(hi) = max
+                        && v > *hi
+                    {
+                        return Err(format!("above its maximum {hi}"));
                     }
                 }
                 Ok(())
@@ -475,15 +468,15 @@ impl<T: Slave> Instance<T> {
         if !start.is_finite() {
             return Err(Failure::error(format!("startTime {start} is not finite")));
         }
-        if let Some(s) = stop {
-            if !s.is_finite() || s < start {
-                return Err(Failure::error(format!("stopTime {s} must be finite and >= startTime {start}")));
-            }
+        if let Some(s) = stop
+            && (!s.is_finite() || s < start)
+        {
+            return Err(Failure::error(format!("stopTime {s} must be finite and >= startTime {start}")));
         }
-        if let Some(t) = tolerance {
-            if !t.is_finite() || t <= 0.0 {
-                return Err(Failure::error(format!("tolerance {t} must be finite and > 0")));
-            }
+        if let Some(t) = tolerance
+            && (!t.is_finite() || t <= 0.0)
+        {
+            return Err(Failure::error(format!("tolerance {t} must be finite and > 0")));
         }
         self.model.setup_experiment(start, stop, tolerance, &self.logger)?;
         self.start_time = start;
@@ -522,10 +515,10 @@ impl<T: Slave> Instance<T> {
                 "currentCommunicationPoint {current} does not match the FMU's time {t}"
             )));
         }
-        if let Some(stop) = self.stop_time {
-            if t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
-                return Err(Failure::error(format!("step to {} goes past stopTime {stop}", t + h)));
-            }
+        if let Some(stop) = self.stop_time
+            && t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0)
+        {
+            return Err(Failure::error(format!("step to {} goes past stopTime {stop}", t + h)));
         }
         let r = self.model.do_step(t, h, &self.logger)?;
         self.clock.advance(h);

@@ -7,10 +7,10 @@
 
 use serde::Serialize;
 
+use crate::Slave;
 use crate::logger::{CATEGORIES, Logger};
 use crate::units::base_unit;
 use crate::variables::{Causality, Kind, Var, check_table};
-use crate::Slave;
 
 /// A float as an `xs:double` literal that round-trips exactly.
 pub fn fmt_f64(x: f64) -> String {
@@ -365,8 +365,10 @@ pub fn model_description<T: Slave>() -> Result<String, String> {
 
     let mut types: Vec<SimpleType> = Vec::new();
     for v in vars {
-        if let Kind::Enumeration { type_name, items, .. } = &v.kind {
-            if !types.iter().any(|t| t.name == *type_name) {
+        if let Kind::Enumeration { type_name, items, .. } = &v.kind
+            && !types.iter().any(|t| t.name == *type_name)
+        {
+            {
                 types.push(SimpleType {
                     name: type_name,
                     enumeration: EnumItems {
@@ -421,10 +423,7 @@ pub fn model_description<T: Slave>() -> Result<String, String> {
         units,
         types: (!types.is_empty()).then_some(Types { types }),
         log_categories: LogCategories {
-            categories: CATEGORIES
-                .iter()
-                .map(|c| CategoryXml { name: c.name, description: c.description })
-                .collect(),
+            categories: CATEGORIES.iter().map(|c| CategoryXml { name: c.name, description: c.description }).collect(),
         },
         default_experiment: DefaultExperiment {
             start: fmt_f64(info.default_experiment.0),
@@ -467,7 +466,11 @@ pub fn documentation_html<T: Slave>(intro: &str) -> Result<String, String> {
                 "Integer",
                 "",
                 v.has_start().then(|| get(&model).to_string()),
-                format!("{} … {}", min.map(|x| x.to_string()).unwrap_or_default(), max.map(|x| x.to_string()).unwrap_or_default()),
+                format!(
+                    "{} … {}",
+                    min.map(|x| x.to_string()).unwrap_or_default(),
+                    max.map(|x| x.to_string()).unwrap_or_default()
+                ),
             ),
             Kind::Boolean { get, .. } => ("Boolean", "", v.has_start().then(|| get(&model).to_string()), String::new()),
             Kind::Enumeration { type_name, items, get, .. } => (

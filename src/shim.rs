@@ -11,12 +11,12 @@ use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 
+use crate::Slave;
 use crate::ffi::*;
 use crate::instance::{INSTANCE_MAGIC, Instance, STATE_MAGIC, StateBox};
 use crate::logger::Logger;
 use crate::state::Call;
 use crate::status::{Failure, Fmi2Res};
-use crate::Slave;
 
 /// `"default"`, as a static C string.
 pub fn get_types_platform() -> *const c_char {
@@ -313,7 +313,12 @@ simple! {
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn get_real<T: Slave>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *mut f64) -> fmi2Status {
+pub unsafe fn get_real<T: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut f64,
+) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe { with::<T>(c, Call::GetReal, |inst| inst.get_real(slice(vr, n, "vr")?, slice_mut(value, n, "value")?)) }
 }
@@ -322,16 +327,28 @@ pub unsafe fn get_real<T: Slave>(c: fmi2Component, vr: *const fmi2ValueReference
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn get_integer<T: Slave>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe fn get_integer<T: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
     // SAFETY: FMI pointer contract.
-    unsafe { with::<T>(c, Call::GetInteger, |inst| inst.get_integer(slice(vr, n, "vr")?, slice_mut(value, n, "value")?)) }
+    unsafe {
+        with::<T>(c, Call::GetInteger, |inst| inst.get_integer(slice(vr, n, "vr")?, slice_mut(value, n, "value")?))
+    }
 }
 
 /// `fmi2GetBoolean`.
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn get_boolean<T: Slave>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_boolean<T: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe {
         with::<T>(c, Call::GetBoolean, |inst| {
@@ -351,7 +368,12 @@ pub unsafe fn get_boolean<T: Slave>(c: fmi2Component, vr: *const fmi2ValueRefere
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn get_string<T: Slave>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *mut fmi2String) -> fmi2Status {
+pub unsafe fn get_string<T: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe {
         with::<T>(c, Call::GetString, |inst| {
@@ -365,7 +387,12 @@ pub unsafe fn get_string<T: Slave>(c: fmi2Component, vr: *const fmi2ValueReferen
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn set_real<T: Slave>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const f64) -> fmi2Status {
+pub unsafe fn set_real<T: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const f64,
+) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe { with::<T>(c, Call::SetReal, |inst| inst.set_real(slice(vr, n, "vr")?, slice(value, n, "value")?)) }
 }
@@ -374,7 +401,12 @@ pub unsafe fn set_real<T: Slave>(c: fmi2Component, vr: *const fmi2ValueReference
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn set_integer<T: Slave>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2Integer) -> fmi2Status {
+pub unsafe fn set_integer<T: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe { with::<T>(c, Call::SetInteger, |inst| inst.set_integer(slice(vr, n, "vr")?, slice(value, n, "value")?)) }
 }
@@ -383,7 +415,12 @@ pub unsafe fn set_integer<T: Slave>(c: fmi2Component, vr: *const fmi2ValueRefere
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn set_boolean<T: Slave>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2Boolean) -> fmi2Status {
+pub unsafe fn set_boolean<T: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe {
         with::<T>(c, Call::SetBoolean, |inst| {
@@ -397,7 +434,12 @@ pub unsafe fn set_boolean<T: Slave>(c: fmi2Component, vr: *const fmi2ValueRefere
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn set_string<T: Slave>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_string<T: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe {
         with::<T>(c, Call::SetString, |inst| {
@@ -490,7 +532,11 @@ pub unsafe fn free_fmu_state<T: Slave>(c: fmi2Component, state: *mut fmi2FMUstat
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn serialized_fmu_state_size<T: Slave>(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+pub unsafe fn serialized_fmu_state_size<T: Slave>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe {
         with::<T>(c, Call::SerializedFMUstateSize, |inst| {
@@ -511,7 +557,12 @@ pub unsafe fn serialized_fmu_state_size<T: Slave>(c: fmi2Component, state: fmi2F
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn serialize_fmu_state<T: Slave>(c: fmi2Component, state: fmi2FMUstate, out: *mut fmi2Byte, size: usize) -> fmi2Status {
+pub unsafe fn serialize_fmu_state<T: Slave>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    out: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe {
         with::<T>(c, Call::SerializeFMUstate, |inst| {
@@ -630,7 +681,11 @@ pub unsafe fn get_real_status<T: Slave>(c: fmi2Component, kind: fmi2StatusKind, 
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn get_integer_status<T: Slave>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe fn get_integer_status<T: Slave>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe {
         with::<T>(c, Call::GetIntegerStatus, |_| {
@@ -646,7 +701,11 @@ pub unsafe fn get_integer_status<T: Slave>(c: fmi2Component, kind: fmi2StatusKin
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn get_boolean_status<T: Slave>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_boolean_status<T: Slave>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe {
         with::<T>(c, Call::GetBooleanStatus, |inst| {
@@ -666,7 +725,11 @@ pub unsafe fn get_boolean_status<T: Slave>(c: fmi2Component, kind: fmi2StatusKin
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn get_string_status<T: Slave>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
+pub unsafe fn get_string_status<T: Slave>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2String,
+) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe {
         with::<T>(c, Call::GetStringStatus, |_| {

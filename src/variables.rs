@@ -168,8 +168,7 @@ impl<T> Var<T> {
 
     /// Whether the variable has a start value in modelDescription.xml.
     pub fn has_start(&self) -> bool {
-        matches!(self.causality, Causality::Parameter | Causality::Input)
-            || self.variability == Variability::Constant
+        matches!(self.causality, Causality::Parameter | Causality::Input) || self.variability == Variability::Constant
     }
 }
 
@@ -205,9 +204,7 @@ pub fn check_table<T>(vars: &[Var<T>]) -> Result<(), String> {
         if v.variability == Variability::Continuous && v.base_type() != BaseType::Real {
             return Err(format!("{}: only Reals can be continuous", v.name));
         }
-        if v.causality == Causality::Parameter
-            && !matches!(v.variability, Variability::Fixed | Variability::Tunable)
-        {
+        if v.causality == Causality::Parameter && !matches!(v.variability, Variability::Fixed | Variability::Tunable) {
             return Err(format!("{}: parameters are fixed or tunable", v.name));
         }
         if v.description.is_empty() {

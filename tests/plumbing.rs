@@ -25,7 +25,18 @@ struct Dahlquist {
 
 impl Default for Dahlquist {
     fn default() -> Self {
-        Dahlquist { k: 1.0, x0: 1.0, x: 1.0, u: 0.0, gain: 2.0, mode: 1, n: 3, flag: false, panic_in_step: false, calculations: 0 }
+        Dahlquist {
+            k: 1.0,
+            x0: 1.0,
+            x: 1.0,
+            u: 0.0,
+            gain: 2.0,
+            mode: 1,
+            n: 3,
+            flag: false,
+            panic_in_step: false,
+            calculations: 0,
+        }
     }
 }
 
@@ -50,28 +61,131 @@ fn set_u(m: &mut Dahlquist, v: f64) -> SetResult {
 }
 
 static VARS: &[Var<Dahlquist>] = &[
-    Var { vr: 0, name: "x", description: "state", causality: Causality::Output, variability: Variability::Continuous,
-        kind: Kind::Real { unit: Some("K"), min: None, max: None, get: |m| m.x, set: None } },
-    Var { vr: 1, name: "k", description: "rate", causality: Causality::Parameter, variability: Variability::Fixed,
-        kind: Kind::Real { unit: Some("1/s"), min: Some(0.0), max: Some(1e3), get: |m| m.k, set: Some(set_k) } },
-    Var { vr: 2, name: "u", description: "input", causality: Causality::Input, variability: Variability::Continuous,
-        kind: Kind::Real { unit: None, min: None, max: None, get: |m| m.u, set: Some(set_u) } },
-    Var { vr: 3, name: "gain", description: "tunable", causality: Causality::Parameter, variability: Variability::Tunable,
-        kind: Kind::Real { unit: None, min: None, max: None, get: |m| m.gain, set: Some(|m, v| { m.gain = v; Ok(None) }) } },
-    Var { vr: 4, name: "mode", description: "an enumeration", causality: Causality::Parameter, variability: Variability::Fixed,
-        kind: Kind::Enumeration { type_name: "Mode", items: &[("A", "first"), ("B", "second")], get: |m| m.mode, set: Some(|m, v| { m.mode = v; Ok(None) }) } },
-    Var { vr: 5, name: "flag", description: "a boolean", causality: Causality::Parameter, variability: Variability::Fixed,
-        kind: Kind::Boolean { get: |m| m.flag, set: Some(|m, v| { m.flag = v; Ok(None) }) } },
-    Var { vr: 6, name: "x0", description: "initial state", causality: Causality::Parameter, variability: Variability::Fixed,
-        kind: Kind::Real { unit: Some("K"), min: None, max: None, get: |m| m.x0, set: Some(set_x0) } },
-    Var { vr: 7, name: "panic_in_step", description: "make doStep panic", causality: Causality::Parameter, variability: Variability::Tunable,
-        kind: Kind::Boolean { get: |m| m.panic_in_step, set: Some(|m, v| { m.panic_in_step = v; Ok(None) }) } },
-    Var { vr: 8, name: "n", description: "an integer", causality: Causality::Parameter, variability: Variability::Fixed,
-        kind: Kind::Integer { min: Some(1), max: Some(10), get: |m| m.n, set: Some(|m, v| { m.n = v; Ok(None) }) } },
-    Var { vr: 9, name: "y", description: "gain * x", causality: Causality::Output, variability: Variability::Continuous,
-        kind: Kind::Real { unit: None, min: None, max: None, get: |m| m.gain * m.x, set: None } },
-    Var { vr: 10, name: "calculations", description: "calculate_values calls", causality: Causality::Local, variability: Variability::Discrete,
-        kind: Kind::Integer { min: None, max: None, get: |m| m.calculations as i32, set: None } },
+    Var {
+        vr: 0,
+        name: "x",
+        description: "state",
+        causality: Causality::Output,
+        variability: Variability::Continuous,
+        kind: Kind::Real { unit: Some("K"), min: None, max: None, get: |m| m.x, set: None },
+    },
+    Var {
+        vr: 1,
+        name: "k",
+        description: "rate",
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        kind: Kind::Real { unit: Some("1/s"), min: Some(0.0), max: Some(1e3), get: |m| m.k, set: Some(set_k) },
+    },
+    Var {
+        vr: 2,
+        name: "u",
+        description: "input",
+        causality: Causality::Input,
+        variability: Variability::Continuous,
+        kind: Kind::Real { unit: None, min: None, max: None, get: |m| m.u, set: Some(set_u) },
+    },
+    Var {
+        vr: 3,
+        name: "gain",
+        description: "tunable",
+        causality: Causality::Parameter,
+        variability: Variability::Tunable,
+        kind: Kind::Real {
+            unit: None,
+            min: None,
+            max: None,
+            get: |m| m.gain,
+            set: Some(|m, v| {
+                m.gain = v;
+                Ok(None)
+            }),
+        },
+    },
+    Var {
+        vr: 4,
+        name: "mode",
+        description: "an enumeration",
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        kind: Kind::Enumeration {
+            type_name: "Mode",
+            items: &[("A", "first"), ("B", "second")],
+            get: |m| m.mode,
+            set: Some(|m, v| {
+                m.mode = v;
+                Ok(None)
+            }),
+        },
+    },
+    Var {
+        vr: 5,
+        name: "flag",
+        description: "a boolean",
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        kind: Kind::Boolean {
+            get: |m| m.flag,
+            set: Some(|m, v| {
+                m.flag = v;
+                Ok(None)
+            }),
+        },
+    },
+    Var {
+        vr: 6,
+        name: "x0",
+        description: "initial state",
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        kind: Kind::Real { unit: Some("K"), min: None, max: None, get: |m| m.x0, set: Some(set_x0) },
+    },
+    Var {
+        vr: 7,
+        name: "panic_in_step",
+        description: "make doStep panic",
+        causality: Causality::Parameter,
+        variability: Variability::Tunable,
+        kind: Kind::Boolean {
+            get: |m| m.panic_in_step,
+            set: Some(|m, v| {
+                m.panic_in_step = v;
+                Ok(None)
+            }),
+        },
+    },
+    Var {
+        vr: 8,
+        name: "n",
+        description: "an integer",
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        kind: Kind::Integer {
+            min: Some(1),
+            max: Some(10),
+            get: |m| m.n,
+            set: Some(|m, v| {
+                m.n = v;
+                Ok(None)
+            }),
+        },
+    },
+    Var {
+        vr: 9,
+        name: "y",
+        description: "gain * x",
+        causality: Causality::Output,
+        variability: Variability::Continuous,
+        kind: Kind::Real { unit: None, min: None, max: None, get: |m| m.gain * m.x, set: None },
+    },
+    Var {
+        vr: 10,
+        name: "calculations",
+        description: "calculate_values calls",
+        causality: Causality::Local,
+        variability: Variability::Discrete,
+        kind: Kind::Integer { min: None, max: None, get: |m| m.calculations as i32, set: None },
+    },
 ];
 
 impl Slave for Dahlquist {
@@ -188,7 +302,12 @@ fn illegal_call_sequences_are_refused_and_escalate() {
 #[test]
 fn bad_values_are_rejected_and_change_nothing() {
     let mut i = new_instance(false);
-    for (vr, v, why) in [(1u32, f64::NAN, "not finite"), (1, f64::INFINITY, "not finite"), (1, -1.0, "below its minimum"), (1, 2e3, "above its maximum")] {
+    for (vr, v, why) in [
+        (1u32, f64::NAN, "not finite"),
+        (1, f64::INFINITY, "not finite"),
+        (1, -1.0, "below its minimum"),
+        (1, 2e3, "above its maximum"),
+    ] {
         let mut i2 = new_instance(false);
         assert_eq!(i2.call(Call::SetReal, |i| i.set_real(&[vr], &[v])), fmi2Error);
         assert!(last_error(&i2).contains(why), "{}", last_error(&i2));
@@ -372,7 +491,13 @@ fn instances_are_independent_across_threads() {
 // ---- The C-level shims with raw pointers ------------------------------------------------
 
 fn callbacks() -> fmi2CallbackFunctions {
-    fmi2CallbackFunctions { logger: None, allocateMemory: None, freeMemory: None, stepFinished: None, componentEnvironment: null_mut() }
+    fmi2CallbackFunctions {
+        logger: None,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: null_mut(),
+    }
 }
 
 unsafe fn c_instance(guid_str: &str, ty: fmi2Type) -> fmi2Component {
@@ -393,7 +518,10 @@ fn shim_refuses_null_and_bad_arguments() {
         assert!(shim::instantiate::<Dahlquist>(name.as_ptr(), 1, null(), null(), null(), 0, 0).is_null());
         let cb = callbacks();
         let gc = CString::new(g.clone()).unwrap();
-        assert!(shim::instantiate::<Dahlquist>(null(), 1, gc.as_ptr(), null(), &cb, 0, 0).is_null(), "NULL instance name");
+        assert!(
+            shim::instantiate::<Dahlquist>(null(), 1, gc.as_ptr(), null(), &cb, 0, 0).is_null(),
+            "NULL instance name"
+        );
 
         // NULL component everywhere.
         let c0: fmi2Component = null_mut();
@@ -418,7 +546,11 @@ fn shim_refuses_null_and_bad_arguments() {
         let mut size = 0usize;
         assert_eq!(shim::serialized_fmu_state_size::<Dahlquist>(c, s, &mut size), fmi2OK);
         let mut buf = vec![0 as fmi2Byte; size];
-        assert_eq!(shim::serialize_fmu_state::<Dahlquist>(c, s, buf.as_mut_ptr(), size - 1), fmi2Error, "buffer too small");
+        assert_eq!(
+            shim::serialize_fmu_state::<Dahlquist>(c, s, buf.as_mut_ptr(), size - 1),
+            fmi2Error,
+            "buffer too small"
+        );
         // That error terminated the instance; restoring a saved state brings it back.
         assert_eq!(shim::set_fmu_state::<Dahlquist>(c, s), fmi2OK);
         assert_eq!(shim::serialize_fmu_state::<Dahlquist>(c, s, buf.as_mut_ptr(), size), fmi2OK);

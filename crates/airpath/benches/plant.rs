@@ -105,9 +105,31 @@ fn main() {
     let evals_per_step = 4.0 * (h / 1e-3); // RK4, 10 sub-steps of 1 ms, no breakpoints
 
     // --- get/set ------------------------------------------------------------------------
-    let outs20: Vec<u32> = ["p_im", "p_em", "X_Oim", "X_Oem", "omega_t", "n_t", "u_egr_act", "u_vgt_act", "W_c", "W_egr",
-        "W_t", "W_ei", "W_f", "lambda_O", "x_egr", "M_e", "T_em", "T_e", "W_eo", "T_c"]
-        .iter().map(|n| vr(n)).collect();
+    let outs20: Vec<u32> = [
+        "p_im",
+        "p_em",
+        "X_Oim",
+        "X_Oem",
+        "omega_t",
+        "n_t",
+        "u_egr_act",
+        "u_vgt_act",
+        "W_c",
+        "W_egr",
+        "W_t",
+        "W_ei",
+        "W_f",
+        "lambda_O",
+        "x_egr",
+        "M_e",
+        "T_em",
+        "T_e",
+        "W_eo",
+        "T_c",
+    ]
+    .iter()
+    .map(|n| vr(n))
+    .collect();
     let outs4 = &outs20[..4];
     let mut buf = [0.0; 20];
     let _ = inst.call(Call::GetReal, |i| i.get_real(&outs20, &mut buf)); // compute once
@@ -121,22 +143,38 @@ fn main() {
             t0.elapsed().as_secs_f64() / n_calls as f64
         })
     };
-    let t_get4 = per_call(&mut || { inst.call(Call::GetReal, |i| i.get_real(black_box(outs4), &mut buf[..4])); });
-    let t_get20 = per_call(&mut || { inst.call(Call::GetReal, |i| i.get_real(black_box(&outs20), &mut buf)); });
+    let t_get4 = per_call(&mut || {
+        inst.call(Call::GetReal, |i| i.get_real(black_box(outs4), &mut buf[..4]));
+    });
+    let t_get20 = per_call(&mut || {
+        inst.call(Call::GetReal, |i| i.get_real(black_box(&outs20), &mut buf));
+    });
     let vals = [1500.0, 110.0, 80.0, 30.0];
-    let t_set4 = per_call(&mut || { inst.call(Call::SetReal, |i| i.set_real(black_box(&set_inputs), black_box(&vals))); });
-    let faults20: Vec<u32> = DieselAirPath::variables().iter().filter(|v| v.name.starts_with("fault_")).map(|v| v.vr).take(18)
-        .chain([vr("n_e"), vr("u_delta")]).collect();
+    let t_set4 = per_call(&mut || {
+        inst.call(Call::SetReal, |i| i.set_real(black_box(&set_inputs), black_box(&vals)));
+    });
+    let faults20: Vec<u32> = DieselAirPath::variables()
+        .iter()
+        .filter(|v| v.name.starts_with("fault_"))
+        .map(|v| v.vr)
+        .take(18)
+        .chain([vr("n_e"), vr("u_delta")])
+        .collect();
     let mut cur = [0.0; 20];
     let _ = inst.call(Call::GetReal, |i| i.get_real(&faults20, &mut cur));
-    let t_set20 = per_call(&mut || { inst.call(Call::SetReal, |i| i.set_real(black_box(&faults20), black_box(&cur))); });
+    let t_set20 = per_call(&mut || {
+        inst.call(Call::SetReal, |i| i.set_real(black_box(&faults20), black_box(&cur)));
+    });
 
     println!("DieselAirPath in-process benchmark (release, best of 5)");
     println!("  RHS evaluation, independent (throughput): {:8.1} ns", t_eval * 1e9);
     println!("  RHS evaluation, dependent chain (latency): {:7.1} ns", t_eval_chain * 1e9);
     println!("  doStep, 10 ms at h_max = 1 ms           : {:8.2} us   (target <= 20 us)", t_step * 1e6);
     println!("  RHS evaluations per doStep              : {:8.0}", evals_per_step);
-    println!("  overhead doStep / (evals x RHS latency) : {:8.3}      (target <= 1.3)", t_step / (evals_per_step * t_eval_chain));
+    println!(
+        "  overhead doStep / (evals x RHS latency) : {:8.3}      (target <= 1.3)",
+        t_step / (evals_per_step * t_eval_chain)
+    );
     println!("  overhead doStep / (evals x RHS throughput): {:6.3}", t_step / (evals_per_step * t_eval));
     println!("  heap allocations in {n_steps} doSteps   : {allocs:8}      (target 0)");
     println!("  simulated seconds per wall second       : {:8.0}", n_steps as f64 * h / wall);

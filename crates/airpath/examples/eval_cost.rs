@@ -21,25 +21,14 @@ fn main() {
         u_egr2: 80.0,
         u_vgt_act: 75.0,
     };
-    let m = Memory {
-        x_r: 0.0258,
-        t_1: 313.75,
-    };
-    let u = Inputs {
-        n_e: 1500.0,
-        u_delta: 110.0,
-        u_egr: 80.0,
-        u_vgt: 75.0,
-    };
+    let m = Memory { x_r: 0.0258, t_1: 313.75 };
+    let u = Inputs { n_e: 1500.0, u_delta: 110.0, u_egr: 80.0, u_vgt: 75.0 };
 
     let n = 2_000_000;
     let mut acc = 0.0;
     let t0 = Instant::now();
     for i in 0..n {
-        let xi = State {
-            p_im: x.p_im + (i & 7) as f64,
-            ..x
-        };
+        let xi = State { p_im: x.p_im + (i & 7) as f64, ..x };
         let (dx, s, mn) = evaluate_with(
             black_box(&d),
             black_box(&modes),

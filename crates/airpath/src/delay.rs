@@ -35,11 +35,7 @@ impl From<DelayRepr> for TransportDelay {
     fn from(r: DelayRepr) -> Self {
         let mut history = r.history;
         history.reserve(HISTORY_CAPACITY.saturating_sub(history.len()));
-        TransportDelay {
-            tau: r.tau,
-            u_init: r.u_init,
-            history,
-        }
+        TransportDelay { tau: r.tau, u_init: r.u_init, history }
     }
 }
 
@@ -47,11 +43,7 @@ impl TransportDelay {
     /// A delay of `tau` seconds whose output is `u_init` until the first recorded change has
     /// travelled through.
     pub fn new(tau: f64, u_init: f64) -> Self {
-        TransportDelay {
-            tau,
-            u_init,
-            history: VecDeque::with_capacity(HISTORY_CAPACITY),
-        }
+        TransportDelay { tau, u_init, history: VecDeque::with_capacity(HISTORY_CAPACITY) }
     }
 
     /// The dead time τ [s].
@@ -100,11 +92,7 @@ impl TransportDelay {
 
     /// The delayed value at time `t`: the newest `u_i` with `t_i + τ <= t`, else `u_init`.
     pub fn value_at(&self, t: f64) -> f64 {
-        self.history
-            .iter()
-            .rev()
-            .find(|e| e.0 + self.tau <= t)
-            .map_or(self.u_init, |e| e.1)
+        self.history.iter().rev().find(|e| e.0 + self.tau <= t).map_or(self.u_init, |e| e.1)
     }
 
     /// The next time `t_i + τ` strictly after `t` at which the output changes, if any.

@@ -33,10 +33,7 @@ pub struct Memory {
 impl Memory {
     /// The initial memory (`x_r_Init`, `T_1_Init`).
     pub fn initial(p: &Params) -> Self {
-        Memory {
-            x_r: p.x_r_Init,
-            t_1: p.T_1_Init,
-        }
+        Memory { x_r: p.x_r_Init, t_1: p.T_1_Init }
     }
 }
 
@@ -54,8 +51,7 @@ pub struct Inputs {
 }
 
 /// Input saturation limits of spec table 4, rows 1–4: (lo, hi) for n_e, u_delta, u_egr, u_vgt.
-pub const INPUT_LIMITS: [(f64, f64); 4] =
-    [(500.0, 2000.0), (1.0, 250.0), (0.0, 100.0), (20.0, 100.0)];
+pub const INPUT_LIMITS: [(f64, f64); 4] = [(500.0, 2000.0), (1.0, 250.0), (0.0, 100.0), (20.0, 100.0)];
 
 /// FMI names of the inputs.
 pub const INPUT_NAMES: [&str; 4] = ["n_e", "u_delta", "u_egr", "u_vgt"];
@@ -191,11 +187,7 @@ pub struct Modes {
 
 impl Default for Modes {
     fn default() -> Self {
-        Modes {
-            egr_actuator_dynamics: true,
-            vgt_actuator_dynamics: true,
-            converged_loop: false,
-        }
+        Modes { egr_actuator_dynamics: true, vgt_actuator_dynamics: true, converged_loop: false }
     }
 }
 
@@ -355,17 +347,7 @@ pub fn evaluate_with(
     u_egr_delayed: f64,
     u_vgt_delayed: f64,
 ) -> (State, Signals, Memory) {
-    evaluate_traced(
-        d,
-        modes,
-        faults,
-        x,
-        m,
-        u,
-        u_egr_delayed,
-        u_vgt_delayed,
-        &mut NoTrace,
-    )
+    evaluate_traced(d, modes, faults, x, m, u, u_egr_delayed, u_vgt_delayed, &mut NoTrace)
 }
 
 /// The evaluation of spec §2, reporting every clamp of table 4 to `tr`.
@@ -475,11 +457,7 @@ pub(crate) fn evaluate_traced<T: Trace>(
     // ---- §2.7 turbine and VGT (thesis 4.20–4.24) ----
     // V1 ũ_vgt = state 8 with dynamics (row 14), else the saturated command; plus offset fault.
     tr.hit(14, !modes.vgt_actuator_dynamics);
-    let u_vgt_pos = if modes.vgt_actuator_dynamics {
-        xc.u_vgt_act
-    } else {
-        faults.vgt_stuck.unwrap_or(u.u_vgt)
-    };
+    let u_vgt_pos = if modes.vgt_actuator_dynamics { xc.u_vgt_act } else { faults.vgt_stuck.unwrap_or(u.u_vgt) };
     let u_vgt_act = u_vgt_pos + faults.vgt_offset;
     // V2 Π_t = min(p_amb/p_em, 0.9999)   (row 15)
     let pi_t_raw = p.p_amb / p_em;
@@ -576,16 +554,9 @@ pub(crate) fn evaluate_traced<T: Trace>(
     let (d_u1, d_u2) = if faults.egr_frozen {
         (0.0, 0.0)
     } else {
-        (
-            (u_egr_delayed - x.u_egr1) / p.tau_egr1,
-            (u_egr_delayed - x.u_egr2) / p.tau_egr2,
-        )
+        ((u_egr_delayed - x.u_egr1) / p.tau_egr1, (u_egr_delayed - x.u_egr2) / p.tau_egr2)
     };
-    let d_uv = if faults.vgt_frozen {
-        0.0
-    } else {
-        (u_vgt_delayed - x.u_vgt_act) / p.tau_vgt
-    };
+    let d_uv = if faults.vgt_frozen { 0.0 } else { (u_vgt_delayed - x.u_vgt_act) / p.tau_vgt };
 
     // §2.9 limited integrators (rows 30–34): at or beyond a limit, no outward derivative.
     let raw = [x.p_im, x.p_em, x.x_oim, x.x_oem, x.omega_t];
@@ -593,10 +564,7 @@ pub(crate) fn evaluate_traced<T: Trace>(
     for i in 0..5 {
         let out_lo = raw[i] <= lim.lo[i] && dl[i] < 0.0;
         let out_hi = raw[i] >= lim.hi[i] && dl[i] > 0.0;
-        tr.hit(
-            30 + i,
-            raw[i] < lim.lo[i] || raw[i] > lim.hi[i] || out_lo || out_hi,
-        );
+        tr.hit(30 + i, raw[i] < lim.lo[i] || raw[i] > lim.hi[i] || out_lo || out_hi);
         if out_lo || out_hi {
             dl[i] = 0.0;
         }
@@ -660,14 +628,7 @@ pub(crate) fn evaluate_traced<T: Trace>(
         u_egr: u.u_egr,
         u_vgt: u.u_vgt,
     };
-    (
-        dx,
-        sig,
-        Memory {
-            x_r: cyl.x_r,
-            t_1: cyl.t_1,
-        },
-    )
+    (dx, sig, Memory { x_r: cyl.x_r, t_1: cyl.t_1 })
 }
 
 #[cfg(test)]
@@ -688,16 +649,9 @@ mod tests {
         };
         let mantissa = mantissa.trim_start_matches('-');
         let decimals = mantissa.split_once('.').map_or(0, |(_, f)| f.len()) as i32;
-        let sig = mantissa
-            .chars()
-            .filter(|c| c.is_ascii_digit())
-            .collect::<String>();
+        let sig = mantissa.chars().filter(|c| c.is_ascii_digit()).collect::<String>();
         let sig = sig.trim_start_matches('0').len();
-        let rounding = if sig >= 6 {
-            0.5 * 10f64.powi(exp - decimals) * 1.000001
-        } else {
-            0.0
-        };
+        let rounding = if sig >= 6 { 0.5 * 10f64.powi(exp - decimals) * 1.000001 } else { 0.0 };
         (1e-9 * r.abs()).max(rounding)
     }
 
@@ -710,11 +664,7 @@ mod tests {
             "{name}: got {got:.12e}, reference {reference}, |err| {:.3e} > tol {tol:.3e}",
             (got - r).abs()
         );
-        let rel = if r == 0.0 {
-            (got - r).abs()
-        } else {
-            ((got - r) / r).abs()
-        };
+        let rel = if r == 0.0 { (got - r).abs() } else { ((got - r) / r).abs() };
         if rel > 1e-9 {
             eprintln!(
                 "  {name}: rel err {rel:.2e} > 1e-9, within the rounding of the printed reference {reference} (|err|/tol = {:.2})",
@@ -733,36 +683,13 @@ mod tests {
 
     fn run(c: &Case) -> (State, Signals, Memory) {
         let p = Params::default();
-        let raw = Inputs {
-            n_e: c.raw[0],
-            u_delta: c.raw[1],
-            u_egr: c.raw[2],
-            u_vgt: c.raw[3],
-        };
+        let raw = Inputs { n_e: c.raw[0], u_delta: c.raw[1], u_egr: c.raw[2], u_vgt: c.raw[3] };
         let x = State::from_vector(&nalgebra::SVector::<f64, 8>::from(c.x));
-        let m = Memory {
-            x_r: c.m.0,
-            t_1: c.m.1,
-        };
-        evaluate(
-            &p,
-            &Modes::default(),
-            &ActiveFaults::NONE,
-            &x,
-            &m,
-            &raw.saturated(),
-            c.ud.0,
-            c.ud.1,
-        )
+        let m = Memory { x_r: c.m.0, t_1: c.m.1 };
+        evaluate(&p, &Modes::default(), &ActiveFaults::NONE, &x, &m, &raw.saturated(), c.ud.0, c.ud.1)
     }
 
-    fn check_all(
-        dx: &State,
-        mn: &Memory,
-        dx_ref: [&str; 8],
-        m_ref: [&str; 2],
-        sig: &[(&str, f64, &str)],
-    ) -> f64 {
+    fn check_all(dx: &State, mn: &Memory, dx_ref: [&str; 8], m_ref: [&str; 2], sig: &[(&str, f64, &str)]) -> f64 {
         let mut worst: f64 = 0.0;
         for (i, (g, r)) in dx.to_array().iter().zip(dx_ref).enumerate() {
             worst = worst.max(check(&format!("dx[{i}]"), *g, r));
@@ -781,16 +708,7 @@ mod tests {
     #[test]
     fn golden_case_a_simulink_ics() {
         let c = Case {
-            x: [
-                101111.3414634,
-                101111.3414634,
-                0.0,
-                0.0,
-                5235.987756,
-                0.0,
-                0.0,
-                0.0,
-            ],
+            x: [101111.3414634, 101111.3414634, 0.0, 0.0, 5235.987756, 0.0, 0.0, 0.0],
             m: (0.0, 300.641788235294),
             raw: [1500.0, 110.0, 80.0, 75.0],
             ud: (0.0, 0.0),
@@ -799,16 +717,7 @@ mod tests {
         check_all(
             &dx,
             &mn,
-            [
-                "3.646231094e5",
-                "2.264111128e6",
-                "2.425777800",
-                "0",
-                "0",
-                "0",
-                "0",
-                "0",
-            ],
+            ["3.646231094e5", "2.264111128e6", "2.425777800", "0", "0", "0", "0", "0"],
             ["0.01934235298", "314.2842431"],
             &[
                 ("W_ei", s.W_ei, "0.177303491"),
@@ -947,30 +856,13 @@ mod tests {
         let p = Params::default();
         let d = Derived::new(&p);
         let on = Modes::default();
-        let off = Modes {
-            egr_actuator_dynamics: false,
-            vgt_actuator_dynamics: false,
-            converged_loop: false,
-        };
-        let nominal = Inputs {
-            n_e: 1500.0,
-            u_delta: 110.0,
-            u_egr: 80.0,
-            u_vgt: 75.0,
-        };
+        let off = Modes { egr_actuator_dynamics: false, vgt_actuator_dynamics: false, converged_loop: false };
+        let nominal = Inputs { n_e: 1500.0, u_delta: 110.0, u_egr: 80.0, u_vgt: 75.0 };
         let case_a = state([P_AMB, P_AMB, 0.0, 0.0, 5235.987756, 0.0, 0.0, 0.0]);
         let case_c = state([1.3e5, 1.6e5, 0.2, 0.1, 2780.0, 90.0, 70.0, 10.0]);
         let case_d = state([9e4, 1.2e5, 0.15, 0.05, 9000.0, -5.0, 5.0, 100.0]);
-        let mem = Memory {
-            x_r: 0.03,
-            t_1: 320.0,
-        };
-        let full = Inputs {
-            n_e: 2000.0,
-            u_delta: 250.0,
-            u_egr: 100.0,
-            u_vgt: 20.0,
-        };
+        let mem = Memory { x_r: 0.03, t_1: 320.0 };
+        let full = Inputs { n_e: 2000.0, u_delta: 250.0, u_egr: 100.0, u_vgt: 20.0 };
         // (derived, modes, state, memory, inputs, rows expected to be active here)
         let mut p_psi = p.clone();
         p_psi.c_wpsiVec[2] = -2.0; // c_ψ1 < 0 (unreachable with the shipped parameters)
@@ -979,99 +871,30 @@ mod tests {
         let (d_psi, d_phi) = (Derived::new(&p_psi), Derived::new(&p_phi));
         type Case<'a> = (&'a Derived, Modes, State, Memory, Inputs, Vec<usize>);
         let cases: Vec<Case> = vec![
-            (
-                &d,
-                on,
-                case_a,
-                Memory::initial(&p),
-                nominal,
-                vec![5, 15, 16, 19, 21, 28],
-            ),
+            (&d, on, case_a, Memory::initial(&p), nominal, vec![5, 15, 16, 19, 21, 28]),
             (&d, on, case_c, mem, full, vec![6, 11, 18, 25, 27, 29]),
-            (
-                &d,
-                on,
-                case_d,
-                mem,
-                Inputs {
-                    n_e: 500.0,
-                    u_delta: 1.0,
-                    u_egr: 0.0,
-                    u_vgt: 100.0,
-                },
-                vec![9, 12, 22],
-            ),
+            (&d, on, case_d, mem, Inputs { n_e: 500.0, u_delta: 1.0, u_egr: 0.0, u_vgt: 100.0 }, vec![9, 12, 22]),
             (&d, off, case_a, Memory::initial(&p), nominal, vec![10, 14]),
-            (
-                &d,
-                on,
-                state([1.2e5, 1.3e5, 0.2, 0.1, 1000.0, 50.0, 50.0, 50.0]),
-                mem,
-                nominal,
-                vec![17, 18],
-            ),
-            (
-                &d,
-                on,
-                state([1.5e5, 1.6e5, 0.2, 0.1, 16590.0, 50.0, 50.0, 50.0]),
-                mem,
-                nominal,
-                vec![24],
-            ),
-            (
-                &d,
-                on,
-                state([2.0e5, 1.5e5, 0.2, 0.1, 6000.0, 50.0, 50.0, 50.0]),
-                mem,
-                nominal,
-                vec![13],
-            ),
-            (
-                &d,
-                on,
-                state([1.2e5, 2.5e5, 0.2, 0.1, 6000.0, 50.0, 50.0, 50.0]),
-                mem,
-                nominal,
-                vec![13],
-            ),
-            (
-                &d,
-                on,
-                state([1.5e5, 1.6e5, 0.2, 0.1, 6000.0, 50.0, 50.0, -20.0]),
-                mem,
-                nominal,
-                vec![20],
-            ),
+            (&d, on, state([1.2e5, 1.3e5, 0.2, 0.1, 1000.0, 50.0, 50.0, 50.0]), mem, nominal, vec![17, 18]),
+            (&d, on, state([1.5e5, 1.6e5, 0.2, 0.1, 16590.0, 50.0, 50.0, 50.0]), mem, nominal, vec![24]),
+            (&d, on, state([2.0e5, 1.5e5, 0.2, 0.1, 6000.0, 50.0, 50.0, 50.0]), mem, nominal, vec![13]),
+            (&d, on, state([1.2e5, 2.5e5, 0.2, 0.1, 6000.0, 50.0, 50.0, 50.0]), mem, nominal, vec![13]),
+            (&d, on, state([1.5e5, 1.6e5, 0.2, 0.1, 6000.0, 50.0, 50.0, -20.0]), mem, nominal, vec![20]),
             // Non-physical memories (x_r_old > 1, very low T_1_old) to reach the x_r and T_1
             // saturations, which the physical loop never reaches.
             (
                 &d,
                 on,
                 state([0.5e5, 2.0e5, 0.2, 0.1, 6000.0, 50.0, 50.0, 50.0]),
-                Memory {
-                    x_r: 1.112,
-                    t_1: 300.0,
-                },
+                Memory { x_r: 1.112, t_1: 300.0 },
                 full,
                 vec![7],
             ),
             (
                 &d,
                 on,
-                state([
-                    0.5 * P_AMB,
-                    20.0 * P_AMB,
-                    0.2,
-                    0.1,
-                    6000.0,
-                    50.0,
-                    50.0,
-                    50.0,
-                ]),
-                Memory {
-                    x_r: 1.0,
-                    t_1: 50.0,
-                },
+                state([0.5 * P_AMB, 20.0 * P_AMB, 0.2, 0.1, 6000.0, 50.0, 50.0, 50.0]),
+                Memory { x_r: 1.0, t_1: 50.0 },
                 full,
                 vec![8],
             ),
@@ -1099,8 +922,7 @@ mod tests {
         let mut all = [false; 35];
         for (i, (dd, modes, x, m, u, rows)) in cases.iter().enumerate() {
             let mut h = Hits([false; 35]);
-            let (dx, s, mn) =
-                evaluate_traced(dd, modes, &ActiveFaults::NONE, x, m, u, 50.0, 50.0, &mut h);
+            let (dx, s, mn) = evaluate_traced(dd, modes, &ActiveFaults::NONE, x, m, u, 50.0, 50.0, &mut h);
             assert!(
                 dx.is_finite() && mn.x_r.is_finite() && mn.t_1.is_finite() && s.M_e.is_finite(),
                 "case {i}: {dx:?} {mn:?} {s:?}"
@@ -1119,94 +941,27 @@ mod tests {
 
     #[test]
     fn input_saturations_rows_1_to_4() {
-        let lo = Inputs {
-            n_e: 100.0,
-            u_delta: 0.0,
-            u_egr: -10.0,
-            u_vgt: 5.0,
-        }
-        .saturated();
-        assert_eq!(
-            lo,
-            Inputs {
-                n_e: 500.0,
-                u_delta: 1.0,
-                u_egr: 0.0,
-                u_vgt: 20.0
-            }
-        );
-        let hi = Inputs {
-            n_e: 3000.0,
-            u_delta: 300.0,
-            u_egr: 120.0,
-            u_vgt: 130.0,
-        }
-        .saturated();
-        assert_eq!(
-            hi,
-            Inputs {
-                n_e: 2000.0,
-                u_delta: 250.0,
-                u_egr: 100.0,
-                u_vgt: 100.0
-            }
-        );
-        let mid = Inputs {
-            n_e: 1500.0,
-            u_delta: 110.0,
-            u_egr: 80.0,
-            u_vgt: 75.0,
-        };
+        let lo = Inputs { n_e: 100.0, u_delta: 0.0, u_egr: -10.0, u_vgt: 5.0 }.saturated();
+        assert_eq!(lo, Inputs { n_e: 500.0, u_delta: 1.0, u_egr: 0.0, u_vgt: 20.0 });
+        let hi = Inputs { n_e: 3000.0, u_delta: 300.0, u_egr: 120.0, u_vgt: 130.0 }.saturated();
+        assert_eq!(hi, Inputs { n_e: 2000.0, u_delta: 250.0, u_egr: 100.0, u_vgt: 100.0 });
+        let mid = Inputs { n_e: 1500.0, u_delta: 110.0, u_egr: 80.0, u_vgt: 75.0 };
         assert_eq!(mid.saturated(), mid);
-        assert!(
-            Inputs {
-                u_vgt: f64::NAN,
-                ..mid
-            }
-            .check_finite()
-            .unwrap_err()
-            .contains("u_vgt")
-        );
+        assert!(Inputs { u_vgt: f64::NAN, ..mid }.check_finite().unwrap_err().contains("u_vgt"));
     }
 
     #[test]
     fn limited_integrator_zeroes_outward_derivative_only() {
         let p = Params::default();
-        let u = Inputs {
-            n_e: 1500.0,
-            u_delta: 110.0,
-            u_egr: 0.0,
-            u_vgt: 20.0,
-        };
-        let m = Memory {
-            x_r: 0.03,
-            t_1: 320.0,
-        };
+        let u = Inputs { n_e: 1500.0, u_delta: 110.0, u_egr: 0.0, u_vgt: 20.0 };
+        let m = Memory { x_r: 0.03, t_1: 320.0 };
         // p_em above its upper limit, VGT and EGR closed: raw dp_em/dt > 0 is zeroed.
         let x = state([1.5e5, 25.0 * P_AMB, 0.2, 0.1, 6000.0, 0.0, 0.0, 0.0]);
-        let (dx, s, _) = evaluate(
-            &p,
-            &Modes::default(),
-            &ActiveFaults::NONE,
-            &x,
-            &m,
-            &u,
-            0.0,
-            20.0,
-        );
+        let (dx, s, _) = evaluate(&p, &Modes::default(), &ActiveFaults::NONE, &x, &m, &u, 0.0, 20.0);
         assert_eq!(s.p_em, 20.0 * P_AMB);
         assert_eq!(dx.p_em, 0.0);
         let x_in = state([1.5e5, 20.0 * P_AMB - 1.0, 0.2, 0.1, 6000.0, 0.0, 0.0, 0.0]);
-        let (dx_in, _, _) = evaluate(
-            &p,
-            &Modes::default(),
-            &ActiveFaults::NONE,
-            &x_in,
-            &m,
-            &u,
-            0.0,
-            20.0,
-        );
+        let (dx_in, _, _) = evaluate(&p, &Modes::default(), &ActiveFaults::NONE, &x_in, &m, &u, 0.0, 20.0);
         assert!(dx_in.p_em > 0.0);
         // X_Oim on its lower limit with a positive derivative keeps it (spec §9.4, case A).
         let (dx_a, _, _) = evaluate(
@@ -1215,11 +970,7 @@ mod tests {
             &ActiveFaults::NONE,
             &state([P_AMB, P_AMB, 0.0, 0.0, 5235.987756, 0.0, 0.0, 0.0]),
             &Memory::initial(&p),
-            &Inputs {
-                u_egr: 80.0,
-                u_vgt: 75.0,
-                ..u
-            },
+            &Inputs { u_egr: 80.0, u_vgt: 75.0, ..u },
             0.0,
             0.0,
         );
@@ -1229,41 +980,13 @@ mod tests {
     #[test]
     fn converged_loop_reaches_fixed_point() {
         let p = Params::default();
-        let modes = Modes {
-            converged_loop: true,
-            ..Modes::default()
-        };
-        let x = state([
-            149592.1, 153647.5, 0.2250739, 0.1137824, 6260.0, 80.0, 80.0, 75.0,
-        ]);
-        let u = Inputs {
-            n_e: 1500.0,
-            u_delta: 110.0,
-            u_egr: 80.0,
-            u_vgt: 75.0,
-        };
-        let (_, s, mn) = evaluate(
-            &p,
-            &modes,
-            &ActiveFaults::NONE,
-            &x,
-            &Memory::initial(&p),
-            &u,
-            80.0,
-            75.0,
-        );
+        let modes = Modes { converged_loop: true, ..Modes::default() };
+        let x = state([149592.1, 153647.5, 0.2250739, 0.1137824, 6260.0, 80.0, 80.0, 75.0]);
+        let u = Inputs { n_e: 1500.0, u_delta: 110.0, u_egr: 80.0, u_vgt: 75.0 };
+        let (_, s, mn) = evaluate(&p, &modes, &ActiveFaults::NONE, &x, &Memory::initial(&p), &u, 80.0, 75.0);
         assert!((mn.x_r - s.x_r).abs() < 1e-12 && (mn.t_1 - s.T_1).abs() < 1e-9);
         // A Simulink-mode evaluation starting from the fixed point stays there.
-        let (_, s1, m1) = evaluate(
-            &p,
-            &Modes::default(),
-            &ActiveFaults::NONE,
-            &x,
-            &mn,
-            &u,
-            80.0,
-            75.0,
-        );
+        let (_, s1, m1) = evaluate(&p, &Modes::default(), &ActiveFaults::NONE, &x, &mn, &u, 80.0, 75.0);
         assert!((m1.x_r - mn.x_r).abs() < 1e-11 && (m1.t_1 - mn.t_1).abs() < 1e-8);
         assert!((s1.T_e - s.T_e).abs() < 1e-8);
         // Close to the §6.1 case-1 values.
@@ -1273,73 +996,33 @@ mod tests {
     #[test]
     fn faults_enter_the_flows_and_positions() {
         let p = Params::default();
-        let x = state([
-            149592.1, 153647.5, 0.2250739, 0.1137824, 6260.0, 80.0, 80.0, 75.0,
-        ]);
-        let m = Memory {
-            x_r: 0.0258,
-            t_1: 313.75,
-        };
-        let u = Inputs {
-            n_e: 1500.0,
-            u_delta: 110.0,
-            u_egr: 80.0,
-            u_vgt: 75.0,
-        };
-        let ev = |f: &ActiveFaults, modes: &Modes, x: &State| {
-            evaluate(&p, modes, f, x, &m, &u, 80.0, 75.0)
-        };
+        let x = state([149592.1, 153647.5, 0.2250739, 0.1137824, 6260.0, 80.0, 80.0, 75.0]);
+        let m = Memory { x_r: 0.0258, t_1: 313.75 };
+        let u = Inputs { n_e: 1500.0, u_delta: 110.0, u_egr: 80.0, u_vgt: 75.0 };
+        let ev = |f: &ActiveFaults, modes: &Modes, x: &State| evaluate(&p, modes, f, x, &m, &u, 80.0, 75.0);
         let md = Modes::default();
         let (dx0, s0, _) = ev(&ActiveFaults::NONE, &md, &x);
-        let f = ActiveFaults {
-            egr_factor: 1.1,
-            vgt_factor: 0.9,
-            ..ActiveFaults::NONE
-        };
+        let f = ActiveFaults { egr_factor: 1.1, vgt_factor: 0.9, ..ActiveFaults::NONE };
         let (_, s1, _) = ev(&f, &md, &x);
         assert!((s1.W_egr - 1.1 * s0.W_egr).abs() <= 1e-15 * s0.W_egr.abs().max(1.0));
         assert!((s1.W_t - 0.9 * s0.W_t).abs() <= 1e-15);
         // Leak at closed valve.
-        let closed = State {
-            u_egr1: 0.0,
-            u_egr2: 0.0,
-            ..x
-        };
+        let closed = State { u_egr1: 0.0, u_egr2: 0.0, ..x };
         let (_, sc, _) = ev(&ActiveFaults::NONE, &md, &closed);
         assert_eq!(sc.W_egr, 0.0);
         let (dxc, _, _) = ev(&ActiveFaults::NONE, &md, &closed);
-        let (dxl, sl, _) = ev(
-            &ActiveFaults {
-                egr_leak: 0.01,
-                ..ActiveFaults::NONE
-            },
-            &md,
-            &closed,
-        );
+        let (dxl, sl, _) = ev(&ActiveFaults { egr_leak: 0.01, ..ActiveFaults::NONE }, &md, &closed);
         assert_eq!(sl.W_egr, 0.01);
         // D1: the leak enters dp_im/dt exactly as W_egr does.
         let k = p.R_a * p.T_im / p.V_im;
         assert!(((dxl.p_im - dxc.p_im) / (k * 0.01) - 1.0).abs() < 1e-9);
         assert!(dxl.p_em < dxc.p_em);
         // Offsets shift the effective positions.
-        let (_, so, _) = ev(
-            &ActiveFaults {
-                egr_offset: -10.0,
-                vgt_offset: 5.0,
-                ..ActiveFaults::NONE
-            },
-            &md,
-            &x,
-        );
+        let (_, so, _) = ev(&ActiveFaults { egr_offset: -10.0, vgt_offset: 5.0, ..ActiveFaults::NONE }, &md, &x);
         assert_eq!(so.u_egr_act, s0.u_egr_act - 10.0);
         assert_eq!(so.u_vgt_act, s0.u_vgt_act + 5.0);
         // Frozen actuators have zero derivative; with dynamics off, the stuck command is used.
-        let xm = State {
-            u_egr1: 60.0,
-            u_egr2: 70.0,
-            u_vgt_act: 50.0,
-            ..x
-        };
+        let xm = State { u_egr1: 60.0, u_egr2: 70.0, u_vgt_act: 50.0, ..x };
         let fz = ActiveFaults {
             egr_frozen: true,
             vgt_frozen: true,
@@ -1349,11 +1032,7 @@ mod tests {
         };
         let (dxz, _, _) = ev(&fz, &md, &xm);
         assert_eq!((dxz.u_egr1, dxz.u_egr2, dxz.u_vgt_act), (0.0, 0.0, 0.0));
-        let off = Modes {
-            egr_actuator_dynamics: false,
-            vgt_actuator_dynamics: false,
-            ..md
-        };
+        let off = Modes { egr_actuator_dynamics: false, vgt_actuator_dynamics: false, ..md };
         let (_, sz, _) = ev(&fz, &off, &xm);
         assert_eq!((sz.u_egr_act, sz.u_vgt_act), (33.0, 44.0));
         let (_, sn, _) = ev(&ActiveFaults::NONE, &off, &xm);

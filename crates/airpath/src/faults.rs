@@ -176,22 +176,13 @@ impl Faults {
             }
         }
         if 1.0 + self.egr_flow < 0.0 {
-            return Err(format!(
-                "fault_egr_flow must be >= -1 (flow factor 1 + egr_flow >= 0), got {}",
-                self.egr_flow
-            ));
+            return Err(format!("fault_egr_flow must be >= -1 (flow factor 1 + egr_flow >= 0), got {}", self.egr_flow));
         }
         if 1.0 + self.vgt_flow < 0.0 {
-            return Err(format!(
-                "fault_vgt_flow must be >= -1 (flow factor 1 + vgt_flow >= 0), got {}",
-                self.vgt_flow
-            ));
+            return Err(format!("fault_vgt_flow must be >= -1 (flow factor 1 + vgt_flow >= 0), got {}", self.vgt_flow));
         }
         if self.egr_leak < 0.0 {
-            return Err(format!(
-                "fault_egr_leak must be >= 0 kg/s, got {}",
-                self.egr_leak
-            ));
+            return Err(format!("fault_egr_leak must be >= 0 kg/s, got {}", self.egr_leak));
         }
         Ok(())
     }
@@ -299,49 +290,18 @@ mod tests {
 
     #[test]
     fn validation_rejects_invalid_faults() {
-        let e = Faults {
-            egr_leak: -1.0,
-            ..Faults::default()
-        }
-        .validate()
-        .unwrap_err();
+        let e = Faults { egr_leak: -1.0, ..Faults::default() }.validate().unwrap_err();
         assert_eq!(e, "fault_egr_leak must be >= 0 kg/s, got -1");
-        let e = Faults {
-            egr_flow: -1.5,
-            ..Faults::default()
-        }
-        .validate()
-        .unwrap_err();
+        let e = Faults { egr_flow: -1.5, ..Faults::default() }.validate().unwrap_err();
         assert!(e.starts_with("fault_egr_flow"), "{e}");
-        let e = Faults {
-            vgt_flow: -2.0,
-            ..Faults::default()
-        }
-        .validate()
-        .unwrap_err();
+        let e = Faults { vgt_flow: -2.0, ..Faults::default() }.validate().unwrap_err();
         assert!(e.starts_with("fault_vgt_flow"), "{e}");
-        let e = Faults {
-            p_im_bias: f64::NAN,
-            ..Faults::default()
-        }
-        .validate()
-        .unwrap_err();
+        let e = Faults { p_im_bias: f64::NAN, ..Faults::default() }.validate().unwrap_err();
         assert!(e.starts_with("fault_p_im_bias"), "{e}");
-        let e = Faults {
-            W_c_bias_time: f64::INFINITY,
-            ..Faults::default()
-        }
-        .validate()
-        .unwrap_err();
+        let e = Faults { W_c_bias_time: f64::INFINITY, ..Faults::default() }.validate().unwrap_err();
         assert!(e.starts_with("fault_W_c_bias_time"), "{e}");
         // Flow factor exactly 0 (valve blocked) is allowed.
-        Faults {
-            egr_flow: -1.0,
-            vgt_flow: -1.0,
-            ..Faults::default()
-        }
-        .validate()
-        .unwrap();
+        Faults { egr_flow: -1.0, vgt_flow: -1.0, ..Faults::default() }.validate().unwrap();
     }
 
     #[test]

@@ -43,7 +43,6 @@ pub struct DieselAirPath {
 }
 
 impl DieselAirPath {
-
     /// Sets one raw input; a finite value outside the saturation range of spec §4 is accepted
     /// and saturated inside the model, with a warning the first time.
     fn set_input(&mut self, i: usize, v: f64) -> SetResult {
@@ -101,7 +100,13 @@ macro_rules! input {
             description: $desc,
             causality: Causality::Input,
             variability: Variability::Continuous,
-            kind: Kind::Real { unit: $unit, min: None, max: None, get: |m: &DieselAirPath| m.plant.inputs.$field, set: Some(|m: &mut DieselAirPath, v| m.set_input($i, v)) },
+            kind: Kind::Real {
+                unit: $unit,
+                min: None,
+                max: None,
+                get: |m: &DieselAirPath| m.plant.inputs.$field,
+                set: Some(|m: &mut DieselAirPath, v| m.set_input($i, v)),
+            },
         }
     };
 }
@@ -209,13 +214,59 @@ macro_rules! flag {
 
 /// The variable table of DieselAirPath.fmu.
 pub static VARIABLES: &[Var<DieselAirPath>] = &[
-    input!(100, "n_e", 0, n_e, Some("rpm"), "Engine speed; saturated to [500, 2000] rpm inside the model (spec §1.1, §4 row 1)"),
-    input!(101, "u_delta", 1, u_delta, Some("mg/cycle"), "Injected fuel per cycle and cylinder; saturated to [1, 250] (spec §1.1, §4 row 2)"),
-    input!(102, "u_egr", 2, u_egr, Some("%"), "EGR valve command (0 closed, 100 open), before the dead time tau_degr; saturated to [0, 100] (spec §1.1, §2.6)"),
-    input!(103, "u_vgt", 3, u_vgt, Some("%"), "VGT command (0 closed, 100 open), before the dead time tau_dvgt; saturated to [20, 100] (spec §1.1, §2.7)"),
-    output!(200, "p_im", |m| m.meas.p_im, Some("Pa"), "Intake manifold pressure as measured (true value + sensor bias fault_p_im_bias), state 1 (spec §2.9 D1; thesis eq. 4.1)"),
-    output!(201, "p_em", |m| m.meas.p_em, Some("Pa"), "Exhaust manifold pressure as measured (true value + fault_p_em_bias), state 2 (spec D2)"),
-    output!(202, "W_c", |m| m.meas.W_c, Some("kg/s"), "Compressor mass flow as measured (true value + fault_W_c_bias) (spec K5)"),
+    input!(
+        100,
+        "n_e",
+        0,
+        n_e,
+        Some("rpm"),
+        "Engine speed; saturated to [500, 2000] rpm inside the model (spec §1.1, §4 row 1)"
+    ),
+    input!(
+        101,
+        "u_delta",
+        1,
+        u_delta,
+        Some("mg/cycle"),
+        "Injected fuel per cycle and cylinder; saturated to [1, 250] (spec §1.1, §4 row 2)"
+    ),
+    input!(
+        102,
+        "u_egr",
+        2,
+        u_egr,
+        Some("%"),
+        "EGR valve command (0 closed, 100 open), before the dead time tau_degr; saturated to [0, 100] (spec §1.1, §2.6)"
+    ),
+    input!(
+        103,
+        "u_vgt",
+        3,
+        u_vgt,
+        Some("%"),
+        "VGT command (0 closed, 100 open), before the dead time tau_dvgt; saturated to [20, 100] (spec §1.1, §2.7)"
+    ),
+    output!(
+        200,
+        "p_im",
+        |m| m.meas.p_im,
+        Some("Pa"),
+        "Intake manifold pressure as measured (true value + sensor bias fault_p_im_bias), state 1 (spec §2.9 D1; thesis eq. 4.1)"
+    ),
+    output!(
+        201,
+        "p_em",
+        |m| m.meas.p_em,
+        Some("Pa"),
+        "Exhaust manifold pressure as measured (true value + fault_p_em_bias), state 2 (spec D2)"
+    ),
+    output!(
+        202,
+        "W_c",
+        |m| m.meas.W_c,
+        Some("kg/s"),
+        "Compressor mass flow as measured (true value + fault_W_c_bias) (spec K5)"
+    ),
     output!(203, "p_im_true", |m| m.out.p_im, Some("Pa"), "True intake manifold pressure, state 1 (spec D1)"),
     output!(204, "p_em_true", |m| m.out.p_em, Some("Pa"), "True exhaust manifold pressure, state 2 (spec D2)"),
     output!(205, "W_c_true", |m| m.out.W_c, Some("kg/s"), "True compressor mass flow (spec K5, W_c >= 1e-4)"),
@@ -223,8 +274,20 @@ pub static VARIABLES: &[Var<DieselAirPath>] = &[
     output!(207, "X_Oem", |m| m.out.X_Oem, None, "O2 mass fraction in the exhaust manifold, state 4 (spec D4)"),
     output!(208, "omega_t", |m| m.out.omega_t, Some("rad/s"), "Turbocharger speed, state 5 (spec D5)"),
     output!(209, "n_t", |m| m.out.n_t, Some("rpm"), "Turbocharger speed n_t = 30 omega_t / pi (spec §2.10)"),
-    output!(210, "u_egr_act", |m| m.out.u_egr_act, Some("%"), "Effective EGR valve position (spec E1, incl. offset/stuck faults)"),
-    output!(211, "u_vgt_act", |m| m.out.u_vgt_act, Some("%"), "Effective VGT position, state 8 (spec V1, incl. offset/stuck faults)"),
+    output!(
+        210,
+        "u_egr_act",
+        |m| m.out.u_egr_act,
+        Some("%"),
+        "Effective EGR valve position (spec E1, incl. offset/stuck faults)"
+    ),
+    output!(
+        211,
+        "u_vgt_act",
+        |m| m.out.u_vgt_act,
+        Some("%"),
+        "Effective VGT position, state 8 (spec V1, incl. offset/stuck faults)"
+    ),
     output!(212, "W_egr", |m| m.out.W_egr, Some("kg/s"), "EGR mass flow incl. flow fault and leak (spec E5)"),
     output!(213, "W_t", |m| m.out.W_t, Some("kg/s"), "Turbine mass flow incl. flow fault (spec V7)"),
     output!(214, "W_ei", |m| m.out.W_ei, Some("kg/s"), "Cylinder gas in-flow (spec C2)"),
@@ -236,7 +299,13 @@ pub static VARIABLES: &[Var<DieselAirPath>] = &[
     output!(220, "T_em", |m| m.out.T_em, Some("K"), "Exhaust manifold temperature (spec X1)"),
     output!(221, "T_e", |m| m.out.T_e, Some("K"), "Cylinder-out temperature, <= 1500 K (spec T4)"),
     output!(222, "T_c", |m| m.out.T_c, Some("K"), "Compressor-out temperature (spec K8)"),
-    output!(223, "T_1", |m| m.out.T_1, Some("K"), "Cylinder temperature at intake valve closing, memory output (spec T7, §3.1)"),
+    output!(
+        223,
+        "T_1",
+        |m| m.out.T_1,
+        Some("K"),
+        "Cylinder temperature at intake valve closing, memory output (spec T7, §3.1)"
+    ),
     output!(224, "x_r", |m| m.out.x_r, None, "Residual gas fraction, memory output (spec T6, §3.1)"),
     output!(225, "P_c", |m| m.out.P_c, Some("W"), "Compressor power (spec K9)"),
     output!(226, "P_tm", |m| m.out.P_tm, Some("W"), "Turbine power times mechanical efficiency (spec V8)"),
@@ -246,19 +315,55 @@ pub static VARIABLES: &[Var<DieselAirPath>] = &[
     output!(230, "BSR", |m| m.out.BSR, None, "Blade speed ratio in [0, 2 BSR_opt] (spec V3)"),
     output!(231, "Pi_c", |m| m.out.Pi_c, None, "Compressor pressure ratio, >= 1 (spec K1)"),
     output!(232, "Pi_t", |m| m.out.Pi_t, None, "Turbine pressure ratio, <= 0.9999 (spec V2)"),
-    output!(233, "n_e_sat", |m| m.out.n_e, Some("rpm"), "Engine speed after the input saturation [500, 2000] (spec §4 row 1)"),
-    output!(234, "u_delta_sat", |m| m.out.u_delta, Some("mg/cycle"), "Injected fuel after the input saturation [1, 250] (spec §4 row 2)"),
-    output!(235, "u_egr_sat", |m| m.out.u_egr, Some("%"), "EGR command after the input saturation [0, 100] (spec §4 row 3)"),
-    output!(236, "u_vgt_sat", |m| m.out.u_vgt, Some("%"), "VGT command after the input saturation [20, 100] (spec §4 row 4)"),
+    output!(
+        233,
+        "n_e_sat",
+        |m| m.out.n_e,
+        Some("rpm"),
+        "Engine speed after the input saturation [500, 2000] (spec §4 row 1)"
+    ),
+    output!(
+        234,
+        "u_delta_sat",
+        |m| m.out.u_delta,
+        Some("mg/cycle"),
+        "Injected fuel after the input saturation [1, 250] (spec §4 row 2)"
+    ),
+    output!(
+        235,
+        "u_egr_sat",
+        |m| m.out.u_egr,
+        Some("%"),
+        "EGR command after the input saturation [0, 100] (spec §4 row 3)"
+    ),
+    output!(
+        236,
+        "u_vgt_sat",
+        |m| m.out.u_vgt,
+        Some("%"),
+        "VGT command after the input saturation [20, 100] (spec §4 row 4)"
+    ),
     param!(300, "c_pa", [c_pa], Some("J/(kg.K)"), "Specific heat of air at constant pressure, c_pa [J/(kg K)]"),
     param!(301, "c_pe", [c_pe], Some("J/(kg.K)"), "Specific heat of exhaust gas at constant pressure, c_pe [J/(kg K)]"),
     param!(302, "R_a", [R_a], Some("J/(kg.K)"), "Gas constant of air, R_a [J/(kg K)]"),
     param!(303, "R_e", [R_e], Some("J/(kg.K)"), "Gas constant of exhaust gas, R_e [J/(kg K)]"),
     param!(304, "c_va", [c_va], Some("J/(kg.K)"), "Specific heat of air at constant volume, c_va [J/(kg K)]"),
-    param!(305, "c_ve", [c_ve], Some("J/(kg.K)"), "Specific heat of exhaust gas at constant volume (not used by any equation, spec §1.5), c_ve [J/(kg K)]"),
+    param!(
+        305,
+        "c_ve",
+        [c_ve],
+        Some("J/(kg.K)"),
+        "Specific heat of exhaust gas at constant volume (not used by any equation, spec §1.5), c_ve [J/(kg K)]"
+    ),
     param!(306, "gamma_a", [gamma_a], None, "Specific heat ratio of air, γ_a [-]"),
     param!(307, "gamma_e", [gamma_e], None, "Specific heat ratio of exhaust gas, γ_e [-]"),
-    param!(308, "gamma_c", [gamma_c], None, "Specific heat ratio in the cylinder (ideal Otto efficiency term of W_ig), γ_cyl [-]"),
+    param!(
+        308,
+        "gamma_c",
+        [gamma_c],
+        None,
+        "Specific heat ratio in the cylinder (ideal Otto efficiency term of W_ig), γ_cyl [-]"
+    ),
     param!(309, "T_amb", [T_amb], Some("K"), "Ambient temperature (compressor inlet), T_amb [K]"),
     param!(310, "p_amb", [p_amb], Some("Pa"), "Ambient pressure (compressor inlet, turbine outlet), p_amb [Pa]"),
     param!(311, "V_im", [V_im], Some("m3"), "Intake manifold volume, V_im [m^3]"),
@@ -278,39 +383,153 @@ pub static VARIABLES: &[Var<DieselAirPath>] = &[
     param!(325, "R_c", [R_c], Some("m"), "Compressor blade radius, R_c [m]"),
     param!(326, "c_psi2", [c_psi2], None, "Compressor head parameter offset, c_Ψ2 [-]"),
     param!(327, "c_phi2", [c_phi2], None, "Compressor flow parameter offset, c_Φ2 [-]"),
-    param!(328, "c_wpsiVec[1]", [c_wpsiVec[0]], None, "Polynomial in ω_t for c_Ψ1 (highest power first), [c_wΨ1, c_wΨ2, c_wΨ3] [-] — element 1"),
-    param!(329, "c_wpsiVec[2]", [c_wpsiVec[1]], None, "Polynomial in ω_t for c_Ψ1 (highest power first), [c_wΨ1, c_wΨ2, c_wΨ3] [-] — element 2"),
-    param!(330, "c_wpsiVec[3]", [c_wpsiVec[2]], None, "Polynomial in ω_t for c_Ψ1 (highest power first), [c_wΨ1, c_wΨ2, c_wΨ3] [-] — element 3"),
-    param!(331, "c_wphiVec[1]", [c_wphiVec[0]], None, "Polynomial in ω_t for c_Φ1 (highest power first), [c_wΦ1, c_wΦ2, c_wΦ3] [-] — element 1"),
-    param!(332, "c_wphiVec[2]", [c_wphiVec[1]], None, "Polynomial in ω_t for c_Φ1 (highest power first), [c_wΦ1, c_wΦ2, c_wΦ3] [-] — element 2"),
-    param!(333, "c_wphiVec[3]", [c_wphiVec[2]], None, "Polynomial in ω_t for c_Φ1 (highest power first), [c_wΦ1, c_wΦ2, c_wΦ3] [-] — element 3"),
-    param!(334, "Q_c[1,1]", [Q_c[0][0]], None, "Compressor efficiency ellipse matrix, Q_c = [[a1, a3], [a3, a2]] [-] — element (1,1)"),
-    param!(335, "Q_c[1,2]", [Q_c[0][1]], None, "Compressor efficiency ellipse matrix, Q_c = [[a1, a3], [a3, a2]] [-] — element (1,2)"),
-    param!(336, "Q_c[2,1]", [Q_c[1][0]], None, "Compressor efficiency ellipse matrix, Q_c = [[a1, a3], [a3, a2]] [-] — element (2,1)"),
-    param!(337, "Q_c[2,2]", [Q_c[1][1]], None, "Compressor efficiency ellipse matrix, Q_c = [[a1, a3], [a3, a2]] [-] — element (2,2)"),
+    param!(
+        328,
+        "c_wpsiVec[1]",
+        [c_wpsiVec[0]],
+        None,
+        "Polynomial in ω_t for c_Ψ1 (highest power first), [c_wΨ1, c_wΨ2, c_wΨ3] [-] — element 1"
+    ),
+    param!(
+        329,
+        "c_wpsiVec[2]",
+        [c_wpsiVec[1]],
+        None,
+        "Polynomial in ω_t for c_Ψ1 (highest power first), [c_wΨ1, c_wΨ2, c_wΨ3] [-] — element 2"
+    ),
+    param!(
+        330,
+        "c_wpsiVec[3]",
+        [c_wpsiVec[2]],
+        None,
+        "Polynomial in ω_t for c_Ψ1 (highest power first), [c_wΨ1, c_wΨ2, c_wΨ3] [-] — element 3"
+    ),
+    param!(
+        331,
+        "c_wphiVec[1]",
+        [c_wphiVec[0]],
+        None,
+        "Polynomial in ω_t for c_Φ1 (highest power first), [c_wΦ1, c_wΦ2, c_wΦ3] [-] — element 1"
+    ),
+    param!(
+        332,
+        "c_wphiVec[2]",
+        [c_wphiVec[1]],
+        None,
+        "Polynomial in ω_t for c_Φ1 (highest power first), [c_wΦ1, c_wΦ2, c_wΦ3] [-] — element 2"
+    ),
+    param!(
+        333,
+        "c_wphiVec[3]",
+        [c_wphiVec[2]],
+        None,
+        "Polynomial in ω_t for c_Φ1 (highest power first), [c_wΦ1, c_wΦ2, c_wΦ3] [-] — element 3"
+    ),
+    param!(
+        334,
+        "Q_c[1,1]",
+        [Q_c[0][0]],
+        None,
+        "Compressor efficiency ellipse matrix, Q_c = [[a1, a3], [a3, a2]] [-] — element (1,1)"
+    ),
+    param!(
+        335,
+        "Q_c[1,2]",
+        [Q_c[0][1]],
+        None,
+        "Compressor efficiency ellipse matrix, Q_c = [[a1, a3], [a3, a2]] [-] — element (1,2)"
+    ),
+    param!(
+        336,
+        "Q_c[2,1]",
+        [Q_c[1][0]],
+        None,
+        "Compressor efficiency ellipse matrix, Q_c = [[a1, a3], [a3, a2]] [-] — element (2,1)"
+    ),
+    param!(
+        337,
+        "Q_c[2,2]",
+        [Q_c[1][1]],
+        None,
+        "Compressor efficiency ellipse matrix, Q_c = [[a1, a3], [a3, a2]] [-] — element (2,2)"
+    ),
     param!(338, "eta_cmax", [eta_cmax], None, "Maximum compressor efficiency, η_cmax [-]"),
     param!(339, "w_copt", [w_copt], Some("kg/s"), "Compressor flow at optimum efficiency, W_copt [kg/s]"),
     param!(340, "pi_copt", [pi_copt], None, "Transformed pressure ratio at optimum compressor efficiency, π_copt [-]"),
-    param!(341, "c_volVec[1]", [c_volVec[0]], None, "Volumetric efficiency coefficients (of √p_im, √n_e, 1), [c_vol1, c_vol2, c_vol3] [-] — element 1"),
-    param!(342, "c_volVec[2]", [c_volVec[1]], None, "Volumetric efficiency coefficients (of √p_im, √n_e, 1), [c_vol1, c_vol2, c_vol3] [-] — element 2"),
-    param!(343, "c_volVec[3]", [c_volVec[2]], None, "Volumetric efficiency coefficients (of √p_im, √n_e, 1), [c_vol1, c_vol2, c_vol3] [-] — element 3"),
+    param!(
+        341,
+        "c_volVec[1]",
+        [c_volVec[0]],
+        None,
+        "Volumetric efficiency coefficients (of √p_im, √n_e, 1), [c_vol1, c_vol2, c_vol3] [-] — element 1"
+    ),
+    param!(
+        342,
+        "c_volVec[2]",
+        [c_volVec[1]],
+        None,
+        "Volumetric efficiency coefficients (of √p_im, √n_e, 1), [c_vol1, c_vol2, c_vol3] [-] — element 2"
+    ),
+    param!(
+        343,
+        "c_volVec[3]",
+        [c_volVec[2]],
+        None,
+        "Volumetric efficiency coefficients (of √p_im, √n_e, 1), [c_vol1, c_vol2, c_vol3] [-] — element 3"
+    ),
     param!(344, "T_1_Init", [T_1_Init], Some("K"), "Initial value of the T_1 memory, T_1(0) [K]"),
     param!(345, "x_r_Init", [x_r_Init], None, "Initial value of the x_r memory, x_r(0) [-]"),
     param!(346, "eta_sc", [eta_sc], None, "Seliger cycle compensation factor, η_sc [-]"),
     param!(347, "x_cv", [x_cv], None, "Fraction of fuel burnt at constant volume, x_cv [-]"),
-    param!(348, "h_tot", [h_tot], Some("W/(m2.K)"), "Total heat transfer coefficient of the exhaust pipes, h_tot [W/(m^2 K)]"),
+    param!(
+        348,
+        "h_tot",
+        [h_tot],
+        Some("W/(m2.K)"),
+        "Total heat transfer coefficient of the exhaust pipes, h_tot [W/(m^2 K)]"
+    ),
     param!(349, "eta_igch", [eta_igch], None, "Combustion chamber efficiency, η_igch [-]"),
     param!(350, "A_egrmax", [A_egrmax], Some("m2"), "Maximum EGR valve effective area, A_egrmax [m^2]"),
     param!(351, "tau_degr", [tau_degr], Some("s"), "EGR actuator dead time, τ_degr [s]"),
     param!(352, "uInit_egr", [uInit_egr], Some("%"), "Initial EGR actuator position / delay output, uInit_egr [%]"),
-    param!(353, "PI_egropt", [PI_egropt], None, "EGR pressure ratio at optimum flow (tuned parameter, spec §8), Π_egropt [-]"),
+    param!(
+        353,
+        "PI_egropt",
+        [PI_egropt],
+        None,
+        "EGR pressure ratio at optimum flow (tuned parameter, spec §8), Π_egropt [-]"
+    ),
     param!(354, "A_vgtmax", [A_vgtmax], Some("m2"), "Maximum VGT effective area, A_vgtmax [m^2]"),
     param!(355, "R_t", [R_t], Some("m"), "Turbine blade radius, R_t [m]"),
     param!(356, "BSR_opt", [BSR_opt], None, "Blade speed ratio at maximum turbine efficiency, BSR_opt [-]"),
-    param!(357, "c_mVec[1]", [c_mVec[0]], None, "Turbine efficiency curvature law c_m = c_m1 (ω_t - c_m2)^c_m3, [c_m1, c_m2, c_m3] [-, rad/s, -] — element 1"),
-    param!(358, "c_mVec[2]", [c_mVec[1]], Some("rad/s"), "Turbine efficiency curvature law c_m = c_m1 (ω_t - c_m2)^c_m3, [c_m1, c_m2, c_m3] [-, rad/s, -] — element 2"),
-    param!(359, "c_mVec[3]", [c_mVec[2]], None, "Turbine efficiency curvature law c_m = c_m1 (ω_t - c_m2)^c_m3, [c_m1, c_m2, c_m3] [-, rad/s, -] — element 3"),
-    param!(360, "w_tlin", [w_tlin], Some("rad/s"), "Turbo speed below which c_m is linear (spec §2.7 V4), w_tlin [rad/s]"),
+    param!(
+        357,
+        "c_mVec[1]",
+        [c_mVec[0]],
+        None,
+        "Turbine efficiency curvature law c_m = c_m1 (ω_t - c_m2)^c_m3, [c_m1, c_m2, c_m3] [-, rad/s, -] — element 1"
+    ),
+    param!(
+        358,
+        "c_mVec[2]",
+        [c_mVec[1]],
+        Some("rad/s"),
+        "Turbine efficiency curvature law c_m = c_m1 (ω_t - c_m2)^c_m3, [c_m1, c_m2, c_m3] [-, rad/s, -] — element 2"
+    ),
+    param!(
+        359,
+        "c_mVec[3]",
+        [c_mVec[2]],
+        None,
+        "Turbine efficiency curvature law c_m = c_m1 (ω_t - c_m2)^c_m3, [c_m1, c_m2, c_m3] [-, rad/s, -] — element 3"
+    ),
+    param!(
+        360,
+        "w_tlin",
+        [w_tlin],
+        Some("rad/s"),
+        "Turbo speed below which c_m is linear (spec §2.7 V4), w_tlin [rad/s]"
+    ),
     param!(361, "c_mlin", [c_mlin], None, "c_m at w_tlin (linear branch), c_mlin [-]"),
     param!(362, "tau_vgt", [tau_vgt], Some("s"), "VGT actuator time constant, τ_vgt [s]"),
     param!(363, "uInit_vgt", [uInit_vgt], Some("%"), "Initial VGT actuator position / delay output, uInit_vgt [%]"),
@@ -321,9 +540,27 @@ pub static VARIABLES: &[Var<DieselAirPath>] = &[
     param!(368, "c_vgt2", [c_vgt2], Some("%"), "VGT area ellipse centre, c_vgt2 [%]"),
     param!(369, "J_t", [J_t], Some("kg.m2"), "Turbocharger inertia, J_t [kg m^2]"),
     param!(370, "omega_t_Init", [omega_t_Init], Some("rad/s"), "Initial turbo speed, ω_t(0) [rad/s]"),
-    param!(371, "c_egr[1]", [c_egr[0]], None, "EGR effective area polynomial in ũ_egr [%] (highest power first), [c_egr1, c_egr2, c_egr3] [-] — element 1"),
-    param!(372, "c_egr[2]", [c_egr[1]], None, "EGR effective area polynomial in ũ_egr [%] (highest power first), [c_egr1, c_egr2, c_egr3] [-] — element 2"),
-    param!(373, "c_egr[3]", [c_egr[2]], None, "EGR effective area polynomial in ũ_egr [%] (highest power first), [c_egr1, c_egr2, c_egr3] [-] — element 3"),
+    param!(
+        371,
+        "c_egr[1]",
+        [c_egr[0]],
+        None,
+        "EGR effective area polynomial in ũ_egr [%] (highest power first), [c_egr1, c_egr2, c_egr3] [-] — element 1"
+    ),
+    param!(
+        372,
+        "c_egr[2]",
+        [c_egr[1]],
+        None,
+        "EGR effective area polynomial in ũ_egr [%] (highest power first), [c_egr1, c_egr2, c_egr3] [-] — element 2"
+    ),
+    param!(
+        373,
+        "c_egr[3]",
+        [c_egr[2]],
+        None,
+        "EGR effective area polynomial in ũ_egr [%] (highest power first), [c_egr1, c_egr2, c_egr3] [-] — element 3"
+    ),
     param!(374, "eta_tmmax", [eta_tmmax], None, "Maximum turbine mechanical efficiency, η_tm,max [-]"),
     param!(375, "tau_egr1", [tau_egr1], Some("s"), "EGR actuator time constant 1, τ_egr1 [s]"),
     param!(376, "tau_egr2", [tau_egr2], Some("s"), "EGR actuator time constant 2, τ_egr2 [s]"),
@@ -331,22 +568,82 @@ pub static VARIABLES: &[Var<DieselAirPath>] = &[
     param!(378, "tau_dvgt", [tau_dvgt], Some("s"), "VGT actuator dead time, τ_dvgt [s]"),
     param!(379, "X_Oc", [X_Oc], None, "Oxygen mass fraction of fresh air, X_Oc [-]"),
     param!(380, "c_pi", [c_pi], None, "Exponent of the transformed compressor pressure ratio, c_π [-]"),
-    param!(381, "c_fricVec[1]", [c_fricVec[0]], Some("bar"), "Friction mean effective pressure polynomial in n_e/1000 (highest power first), [c_fric1, c_fric2, c_fric3] [bar] — element 1"),
-    param!(382, "c_fricVec[2]", [c_fricVec[1]], Some("bar"), "Friction mean effective pressure polynomial in n_e/1000 (highest power first), [c_fric1, c_fric2, c_fric3] [bar] — element 2"),
-    param!(383, "c_fricVec[3]", [c_fricVec[2]], Some("bar"), "Friction mean effective pressure polynomial in n_e/1000 (highest power first), [c_fric1, c_fric2, c_fric3] [bar] — element 3"),
-    fault!(400, "fault_egr_flow", egr_flow, None, Some(-1.0), "EGR flow fault: from fault_egr_flow_time the EGR valve flow is (1 + value) times nominal (+0.1 = 10 % over-flow; thesis §6.4 fault class)"),
+    param!(
+        381,
+        "c_fricVec[1]",
+        [c_fricVec[0]],
+        Some("bar"),
+        "Friction mean effective pressure polynomial in n_e/1000 (highest power first), [c_fric1, c_fric2, c_fric3] [bar] — element 1"
+    ),
+    param!(
+        382,
+        "c_fricVec[2]",
+        [c_fricVec[1]],
+        Some("bar"),
+        "Friction mean effective pressure polynomial in n_e/1000 (highest power first), [c_fric1, c_fric2, c_fric3] [bar] — element 2"
+    ),
+    param!(
+        383,
+        "c_fricVec[3]",
+        [c_fricVec[2]],
+        Some("bar"),
+        "Friction mean effective pressure polynomial in n_e/1000 (highest power first), [c_fric1, c_fric2, c_fric3] [bar] — element 3"
+    ),
+    fault!(
+        400,
+        "fault_egr_flow",
+        egr_flow,
+        None,
+        Some(-1.0),
+        "EGR flow fault: from fault_egr_flow_time the EGR valve flow is (1 + value) times nominal (+0.1 = 10 % over-flow; thesis §6.4 fault class)"
+    ),
     fault!(401, "fault_egr_flow_time", egr_flow_time, Some("s"), None, "Onset time of fault_egr_flow"),
-    fault!(402, "fault_vgt_flow", vgt_flow, None, Some(-1.0), "VGT flow fault: from fault_vgt_flow_time the turbine flow W_t is (1 + value) times nominal"),
+    fault!(
+        402,
+        "fault_vgt_flow",
+        vgt_flow,
+        None,
+        Some(-1.0),
+        "VGT flow fault: from fault_vgt_flow_time the turbine flow W_t is (1 + value) times nominal"
+    ),
     fault!(403, "fault_vgt_flow_time", vgt_flow_time, Some("s"), None, "Onset time of fault_vgt_flow"),
-    fault!(404, "fault_egr_leak", egr_leak, Some("kg/s"), Some(0.0), "Additive EGR leakage flow, flows even with the valve closed (thesis: 0.065 and 0.07 kg/s)"),
+    fault!(
+        404,
+        "fault_egr_leak",
+        egr_leak,
+        Some("kg/s"),
+        Some(0.0),
+        "Additive EGR leakage flow, flows even with the valve closed (thesis: 0.065 and 0.07 kg/s)"
+    ),
     fault!(405, "fault_egr_leak_time", egr_leak_time, Some("s"), None, "Onset time of fault_egr_leak"),
-    fault!(406, "fault_egr_stuck_time", egr_stuck_time, Some("s"), None, "EGR valve jams from this time: its position stays where it was (default 1e9 = never)"),
-    fault!(407, "fault_vgt_stuck_time", vgt_stuck_time, Some("s"), None, "VGT jams from this time: its position stays where it was (default 1e9 = never)"),
+    fault!(
+        406,
+        "fault_egr_stuck_time",
+        egr_stuck_time,
+        Some("s"),
+        None,
+        "EGR valve jams from this time: its position stays where it was (default 1e9 = never)"
+    ),
+    fault!(
+        407,
+        "fault_vgt_stuck_time",
+        vgt_stuck_time,
+        Some("s"),
+        None,
+        "VGT jams from this time: its position stays where it was (default 1e9 = never)"
+    ),
     fault!(408, "fault_egr_offset", egr_offset, Some("%"), None, "Additive offset on the effective EGR position"),
     fault!(409, "fault_egr_offset_time", egr_offset_time, Some("s"), None, "Onset time of fault_egr_offset"),
     fault!(410, "fault_vgt_offset", vgt_offset, Some("%"), None, "Additive offset on the effective VGT position"),
     fault!(411, "fault_vgt_offset_time", vgt_offset_time, Some("s"), None, "Onset time of fault_vgt_offset"),
-    fault!(412, "fault_p_im_bias", p_im_bias, Some("Pa"), None, "Additive bias of the p_im sensor (output p_im; p_im_true is unaffected)"),
+    fault!(
+        412,
+        "fault_p_im_bias",
+        p_im_bias,
+        Some("Pa"),
+        None,
+        "Additive bias of the p_im sensor (output p_im; p_im_true is unaffected)"
+    ),
     fault!(413, "fault_p_im_bias_time", p_im_bias_time, Some("s"), None, "Onset time of fault_p_im_bias"),
     fault!(414, "fault_p_em_bias", p_em_bias, Some("Pa"), None, "Additive bias of the p_em sensor"),
     fault!(415, "fault_p_em_bias_time", p_em_bias_time, Some("s"), None, "Onset time of fault_p_em_bias"),
@@ -370,10 +667,30 @@ pub static VARIABLES: &[Var<DieselAirPath>] = &[
             }),
         },
     },
-    flag!(501, "egr_actuator_dynamics", [modes.egr_actuator_dynamics], "EGR actuator dead time and lags on (Simulink control.u_egract, spec §2.5 E1); off: the saturated command acts directly"),
-    flag!(502, "vgt_actuator_dynamics", [modes.vgt_actuator_dynamics], "VGT actuator dead time and lag on (Simulink control.u_vgtact, spec §2.7 V1); off: the saturated command acts directly"),
-    flag!(503, "init_steady_state", [init_steady_state], "Start at the steady state of the initial inputs (spec §3.4 steady_state); false: the Simulink initial conditions (spec §1.2)"),
-    flag!(504, "converged_loop", [modes.converged_loop], "Solve the cylinder-temperature loop at every evaluation (spec §3.1 option; not Simulink-exact); default false = one iteration with memory"),
+    flag!(
+        501,
+        "egr_actuator_dynamics",
+        [modes.egr_actuator_dynamics],
+        "EGR actuator dead time and lags on (Simulink control.u_egract, spec §2.5 E1); off: the saturated command acts directly"
+    ),
+    flag!(
+        502,
+        "vgt_actuator_dynamics",
+        [modes.vgt_actuator_dynamics],
+        "VGT actuator dead time and lag on (Simulink control.u_vgtact, spec §2.7 V1); off: the saturated command acts directly"
+    ),
+    flag!(
+        503,
+        "init_steady_state",
+        [init_steady_state],
+        "Start at the steady state of the initial inputs (spec §3.4 steady_state); false: the Simulink initial conditions (spec §1.2)"
+    ),
+    flag!(
+        504,
+        "converged_loop",
+        [modes.converged_loop],
+        "Solve the cylinder-temperature loop at every evaluation (spec §3.1 option; not Simulink-exact); default false = one iteration with memory"
+    ),
     local!(600, "u_egr1", |m| m.plant.state().u_egr1, Some("%"), "EGR actuator lag state 1, state 6 (spec §2.6)"),
     local!(601, "u_egr2", |m| m.plant.state().u_egr2, Some("%"), "EGR actuator lag state 2, state 7 (spec §2.6)"),
     local!(602, "f_egr", |m| m.out.f_egr, None, "EGR effective area ratio (spec E2)"),
@@ -403,7 +720,15 @@ impl Slave for DieselAirPath {
         let plant = Plant::new();
         let out = plant.true_outputs();
         let meas = plant.measured();
-        Ok(DieselAirPath { plant, out, meas, phase: Phase::Instantiated, initialized: false, start_time: 0.0, warned: [false; 4] })
+        Ok(DieselAirPath {
+            plant,
+            out,
+            meas,
+            phase: Phase::Instantiated,
+            initialized: false,
+            start_time: 0.0,
+            warned: [false; 4],
+        })
     }
 
     fn setup_experiment(&mut self, start: f64, _stop: Option<f64>, _tol: Option<f64>, _log: &Logger) -> CallResult {
@@ -449,14 +774,43 @@ mod tests {
         fmi2::variables::check_table(VARIABLES).unwrap();
         let params = VARIABLES.iter().filter(|v| (300..400).contains(&v.vr)).count();
         assert_eq!(params, 84, "69 parameters, vectors expanded");
-        let json: serde_json::Value = serde_json::from_str(include_str!("../data/wahlstrom_eriksson_params.json")).unwrap();
+        let json: serde_json::Value =
+            serde_json::from_str(include_str!("../data/wahlstrom_eriksson_params.json")).unwrap();
         for key in json["parameters"].as_object().unwrap().keys() {
             assert!(
                 VARIABLES.iter().any(|v| v.name == key || v.name.starts_with(&format!("{key}["))),
                 "parameter {key} is not an FMU variable"
             );
         }
-        for name in ["n_e", "u_delta", "u_egr", "u_vgt", "p_im", "p_em", "X_Oim", "X_Oem", "omega_t", "n_t", "u_egr_act", "u_vgt_act", "W_c", "W_egr", "W_t", "W_ei", "W_f", "lambda_O", "x_egr", "M_e", "T_em", "T_e", "p_im_true", "egr_actuator_dynamics", "vgt_actuator_dynamics", "init_steady_state", "h_max"] {
+        for name in [
+            "n_e",
+            "u_delta",
+            "u_egr",
+            "u_vgt",
+            "p_im",
+            "p_em",
+            "X_Oim",
+            "X_Oem",
+            "omega_t",
+            "n_t",
+            "u_egr_act",
+            "u_vgt_act",
+            "W_c",
+            "W_egr",
+            "W_t",
+            "W_ei",
+            "W_f",
+            "lambda_O",
+            "x_egr",
+            "M_e",
+            "T_em",
+            "T_e",
+            "p_im_true",
+            "egr_actuator_dynamics",
+            "vgt_actuator_dynamics",
+            "init_steady_state",
+            "h_max",
+        ] {
             assert!(VARIABLES.iter().any(|v| v.name == name), "{name} missing");
         }
     }
@@ -469,6 +823,9 @@ mod tests {
             std::fs::write(path, &xml).unwrap();
         }
         let golden = std::fs::read_to_string(path).unwrap_or_default();
-        assert!(golden == xml, "modelDescription/DieselAirPath.xml is stale: run `UPDATE_GOLDEN=1 cargo test -p airpath` or `cargo xtask fmu`");
+        assert!(
+            golden == xml,
+            "modelDescription/DieselAirPath.xml is stale: run `UPDATE_GOLDEN=1 cargo test -p airpath` or `cargo xtask fmu`"
+        );
     }
 }

@@ -14,9 +14,7 @@ pub mod plant;
 pub mod state;
 
 pub use delay::TransportDelay;
-pub use dynamics::{
-    ActiveFaults, Derived, Inputs, Memory, Modes, Signals, evaluate, evaluate_with,
-};
+pub use dynamics::{ActiveFaults, Derived, Inputs, Memory, Modes, Signals, evaluate, evaluate_with};
 pub use faults::{Faults, NEVER};
 pub use params::Params;
 pub use plant::{InitReport, Measured, Plant};

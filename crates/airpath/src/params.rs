@@ -186,28 +186,13 @@ impl Default for Params {
             R_c: 0.04,
             c_psi2: 0.0,
             c_phi2: 0.0,
-            c_wpsiVec: [
-                1.0882051052898697e-08,
-                -0.00017319760359675625,
-                1.0286164756408622,
-            ],
-            c_wphiVec: [
-                -1.4297782685109732e-08,
-                -0.0015498814145503597,
-                29.646172151290827,
-            ],
-            Q_c: [
-                [3.091897768531849, -2.4823201383170015],
-                [-2.4823201383170015, 2.1478559620438133],
-            ],
+            c_wpsiVec: [1.0882051052898697e-08, -0.00017319760359675625, 1.0286164756408622],
+            c_wphiVec: [-1.4297782685109732e-08, -0.0015498814145503597, 29.646172151290827],
+            Q_c: [[3.091897768531849, -2.4823201383170015], [-2.4823201383170015, 2.1478559620438133]],
             eta_cmax: 0.7363607879724583,
             w_copt: 0.27533757461959213,
             pi_copt: 1.045517746825637,
-            c_volVec: [
-                -0.00020816619843224996,
-                -0.0034465158052700592,
-                1.1497021021059144,
-            ],
+            c_volVec: [-0.00020816619843224996, -0.0034465158052700592, 1.1497021021059144],
             T_1_Init: 300.64178823529403,
             x_r_Init: 0.0,
             eta_sc: 1.1015294624801442,
@@ -248,20 +233,13 @@ impl Default for Params {
 
 /// `Err("<name> must be <what>, got <value>")` unless `ok`.
 fn require(ok: bool, name: &str, what: &str, value: f64) -> Result<(), String> {
-    if ok {
-        Ok(())
-    } else {
-        Err(format!("parameter {name} must be {what}, got {value}"))
-    }
+    if ok { Ok(()) } else { Err(format!("parameter {name} must be {what}, got {value}")) }
 }
 
 impl Params {
     /// Every scalar parameter with its name, in JSON order (arrays are flattened as `name[i]`
     /// only in error messages).
-    fn for_each_value(
-        &self,
-        f: &mut dyn FnMut(&str, f64) -> Result<(), String>,
-    ) -> Result<(), String> {
+    fn for_each_value(&self, f: &mut dyn FnMut(&str, f64) -> Result<(), String>) -> Result<(), String> {
         macro_rules! scalars {
             ($($n:ident),* $(,)?) => { $( f(stringify!($n), self.$n)?; )* };
         }
@@ -351,11 +329,7 @@ impl Params {
     /// initial pressures and turbo speed positive. The error text names the parameter.
     pub fn validate(&self) -> Result<(), String> {
         self.for_each_value(&mut |name, v| {
-            if v.is_finite() {
-                Ok(())
-            } else {
-                Err(format!("parameter {name} must be finite, got {v}"))
-            }
+            if v.is_finite() { Ok(()) } else { Err(format!("parameter {name} must be finite, got {v}")) }
         })?;
         let positive: [(&str, f64); 26] = [
             ("V_im", self.V_im),
@@ -388,34 +362,14 @@ impl Params {
         for (name, v) in positive {
             require(v > 0.0, name, "> 0", v)?;
         }
-        require(
-            self.T_1_Init >= 273.0,
-            "T_1_Init",
-            ">= 273 K",
-            self.T_1_Init,
-        )?;
-        require(
-            self.PI_egropt > 0.0 && self.PI_egropt < 1.0,
-            "PI_egropt",
-            "in (0, 1)",
-            self.PI_egropt,
-        )?;
+        require(self.T_1_Init >= 273.0, "T_1_Init", ">= 273 K", self.T_1_Init)?;
+        require(self.PI_egropt > 0.0 && self.PI_egropt < 1.0, "PI_egropt", "in (0, 1)", self.PI_egropt)?;
         require(self.gamma_a > 1.0, "gamma_a", "> 1", self.gamma_a)?;
         require(self.gamma_e > 1.0, "gamma_e", "> 1", self.gamma_e)?;
         require(self.r_c > 1.0, "r_c", "> 1", self.r_c)?;
         require(self.c_vgt1 != 0.0, "c_vgt1", "non-zero", self.c_vgt1)?;
-        require(
-            self.w_tlin > self.c_mVec[1],
-            "w_tlin",
-            "> c_mVec[1] (c_m2)",
-            self.w_tlin,
-        )?;
-        require(
-            (0.0..=1.0).contains(&self.x_r_Init),
-            "x_r_Init",
-            "in [0, 1]",
-            self.x_r_Init,
-        )?;
+        require(self.w_tlin > self.c_mVec[1], "w_tlin", "> c_mVec[1] (c_m2)", self.w_tlin)?;
+        require((0.0..=1.0).contains(&self.x_r_Init), "x_r_Init", "in [0, 1]", self.x_r_Init)?;
         Ok(())
     }
 }
@@ -442,10 +396,7 @@ mod tests {
         let d = Params::default();
         assert_eq!(p, d);
         // PartialEq on f64 treats 0.0 == -0.0; check the bits too.
-        let (a, b) = (
-            serde_json::to_value(&p).unwrap(),
-            serde_json::to_value(&d).unwrap(),
-        );
+        let (a, b) = (serde_json::to_value(&p).unwrap(), serde_json::to_value(&d).unwrap());
         for (k, va) in a.as_object().unwrap() {
             assert_eq!(va.to_string(), b[k].to_string(), "{k}");
         }

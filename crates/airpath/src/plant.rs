@@ -9,9 +9,7 @@ use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 use crate::delay::TransportDelay;
-use crate::dynamics::{
-    Derived, INPUT_LIMITS, INPUT_NAMES, Inputs, Memory, Modes, Signals, evaluate_with,
-};
+use crate::dynamics::{Derived, INPUT_LIMITS, INPUT_NAMES, Inputs, Memory, Modes, Signals, evaluate_with};
 use crate::faults::{ActiveFaults, Faults};
 use crate::integrator::rk4_step_from_k1;
 use crate::params::Params;
@@ -117,9 +115,7 @@ fn rk4_memory_step(
     let (k1, _, m_next) = evaluate_with(d, modes, af, x, m, u, ud_egr, ud_vgt);
     // §3.1 step 2: all further stages with the same m_k.
     let f = |v: &SVector<f64, N_STATES>| {
-        evaluate_with(d, modes, af, &State::from_vector(v), m, u, ud_egr, ud_vgt)
-            .0
-            .to_vector()
+        evaluate_with(d, modes, af, &State::from_vector(v), m, u, ud_egr, ud_vgt).0.to_vector()
     };
     let xn = rk4_step_from_k1(f, &x.to_vector(), &k1.to_vector(), h);
     (State::from_vector(&xn), m_next, k1)
@@ -142,12 +138,7 @@ impl Plant {
             modes: Modes::default(),
             h_max: DEFAULT_H_MAX,
             init_steady_state: true,
-            inputs: Inputs {
-                n_e: 1500.0,
-                u_delta: 110.0,
-                u_egr: 80.0,
-                u_vgt: 75.0,
-            },
+            inputs: Inputs { n_e: 1500.0, u_delta: 110.0, u_egr: 80.0, u_vgt: 75.0 },
             t: 0.0,
             egr_stuck_cmd: None,
             vgt_stuck_cmd: None,
@@ -230,10 +221,7 @@ impl Plant {
         if self.h_max > 0.0 && self.h_max <= H_MAX_LIMIT {
             Ok(())
         } else {
-            Err(format!(
-                "h_max must be in (0, {H_MAX_LIMIT}] s, got {}",
-                self.h_max
-            ))
+            Err(format!("h_max must be in (0, {H_MAX_LIMIT}] s, got {}", self.h_max))
         }
     }
 
@@ -259,15 +247,9 @@ impl Plant {
                 self.h_max
             ));
         }
-        for ((name, v), (lo, hi)) in INPUT_NAMES
-            .iter()
-            .zip(self.inputs.to_array())
-            .zip(INPUT_LIMITS)
-        {
+        for ((name, v), (lo, hi)) in INPUT_NAMES.iter().zip(self.inputs.to_array()).zip(INPUT_LIMITS) {
             if v < lo || v > hi {
-                warnings.push(format!(
-                    "input {name} = {v} is outside [{lo}, {hi}] and is saturated"
-                ));
+                warnings.push(format!("input {name} = {v} is outside [{lo}, {hi}] and is saturated"));
             }
         }
         self.model = Derived::new(&self.params);
@@ -302,12 +284,7 @@ impl Plant {
                 p.uInit_egr,
                 p.uInit_vgt,
             );
-            InitReport {
-                settle_time: 0.0,
-                residual: dx.scaled_max_abs(),
-                converged: true,
-                warnings,
-            }
+            InitReport { settle_time: 0.0, residual: dx.scaled_max_abs(), converged: true, warnings }
         };
         self.capture_stuck(t0 + self.time_tol(t0), &u);
         self.initialized = true;
@@ -323,48 +300,26 @@ impl Plant {
         mut warnings: Vec<String>,
     ) -> Result<(State, Memory, InitReport), String> {
         let p = &self.model.params;
-        let mut x = State {
-            u_egr1: u.u_egr,
-            u_egr2: u.u_egr,
-            u_vgt_act: u.u_vgt,
-            ..State::simulink_initial(p)
-        };
+        let mut x = State { u_egr1: u.u_egr, u_egr2: u.u_egr, u_vgt_act: u.u_vgt, ..State::simulink_initial(p) };
         let mut m = Memory::initial(p);
         let h = self.h_max;
         let max_steps = (STEADY_STATE_MAX_TIME / h).ceil() as u64;
         let mut n: u64 = 0;
         loop {
-            let (xn, m_next, k1) = rk4_memory_step(
-                &self.model,
-                &self.modes,
-                &ActiveFaults::NONE,
-                &x,
-                &m,
-                u,
-                u.u_egr,
-                u.u_vgt,
-                h,
-            );
+            let (xn, m_next, k1) =
+                rk4_memory_step(&self.model, &self.modes, &ActiveFaults::NONE, &x, &m, u, u.u_egr, u.u_vgt, h);
             let residual = k1.scaled_max_abs();
             let converged = residual < STEADY_STATE_TOL;
             if converged || n >= max_steps || !residual.is_finite() {
                 if !residual.is_finite() {
-                    return Err(format!(
-                        "steady-state search: non-finite derivative after {} s",
-                        n as f64 * h
-                    ));
+                    return Err(format!("steady-state search: non-finite derivative after {} s", n as f64 * h));
                 }
                 if !converged {
                     warnings.push(format!(
                         "steady-state search did not converge in {STEADY_STATE_MAX_TIME} s (residual {residual:.3e})"
                     ));
                 }
-                let report = InitReport {
-                    settle_time: n as f64 * h,
-                    residual,
-                    converged,
-                    warnings,
-                };
+                let report = InitReport { settle_time: n as f64 * h, residual, converged, warnings };
                 return Ok((x, m, report));
             }
             if let Some((name, v)) = xn.first_non_finite() {
@@ -402,11 +357,7 @@ impl Plant {
     /// commands if the capture has not happened yet).
     #[inline]
     fn active_faults(&self, te: f64, u: &Inputs) -> ActiveFaults {
-        self.faults.active_at(
-            te,
-            self.egr_stuck_cmd.unwrap_or(u.u_egr),
-            self.vgt_stuck_cmd.unwrap_or(u.u_vgt),
-        )
+        self.faults.active_at(te, self.egr_stuck_cmd.unwrap_or(u.u_egr), self.vgt_stuck_cmd.unwrap_or(u.u_vgt))
     }
 
     /// Captures the saturated commands `u` for the stuck faults that are active at `te` and
@@ -425,12 +376,8 @@ impl Plant {
     #[inline]
     fn next_event_after(&self, te: f64) -> Option<f64> {
         let mut next = self.faults.next_onset_after(te);
-        for b in [
-            self.egr_delay.next_breakpoint_after(te),
-            self.vgt_delay.next_breakpoint_after(te),
-        ]
-        .into_iter()
-        .flatten()
+        for b in
+            [self.egr_delay.next_breakpoint_after(te), self.vgt_delay.next_breakpoint_after(te)].into_iter().flatten()
         {
             if next.is_none_or(|n| b < n) {
                 next = Some(b);
@@ -442,9 +389,7 @@ impl Plant {
     /// Integrates over one communication step, from `time()` to `time() + dt` (spec §3.3).
     pub fn do_step(&mut self, dt: f64) -> Result<(), String> {
         if !(dt.is_finite() && dt >= 0.0) {
-            return Err(format!(
-                "do_step: communication step must be finite and >= 0, got {dt}"
-            ));
+            return Err(format!("do_step: communication step must be finite and >= 0, got {dt}"));
         }
         self.do_step_to(self.t + dt)
     }
@@ -458,10 +403,7 @@ impl Plant {
             return Err("do_step: initialize() must be called first".to_string());
         }
         if !(t_end.is_finite() && t_end >= self.t) {
-            return Err(format!(
-                "do_step: end time {t_end} is before the plant time {}",
-                self.t
-            ));
+            return Err(format!("do_step: end time {t_end} is before the plant time {}", self.t));
         }
         if let Some(e) = &self.input_error {
             return Err(e.clone());
@@ -501,26 +443,13 @@ impl Plant {
             let af = self.active_faults(te, &u);
             let ud_egr = self.egr_delay.value_at(te);
             let ud_vgt = self.vgt_delay.value_at(te);
-            let (xn, m_next, _) = rk4_memory_step(
-                &self.model,
-                &self.modes,
-                &af,
-                &self.x,
-                &self.m,
-                &u,
-                ud_egr,
-                ud_vgt,
-                target - t,
-            );
+            let (xn, m_next, _) =
+                rk4_memory_step(&self.model, &self.modes, &af, &self.x, &self.m, &u, ud_egr, ud_vgt, target - t);
             if let Some((name, v)) = xn.first_non_finite() {
-                return Err(format!(
-                    "do_step: state {name} became {v} in the step from t = {t} s"
-                ));
+                return Err(format!("do_step: state {name} became {v} in the step from t = {t} s"));
             }
             if !(m_next.x_r.is_finite() && m_next.t_1.is_finite()) {
-                return Err(format!(
-                    "do_step: cylinder-loop memory became non-finite at t = {t} s"
-                ));
+                return Err(format!("do_step: cylinder-loop memory became non-finite at t = {t} s"));
             }
             // §3.1 step 3: accept, clamp, update the memory.
             self.x = xn.clamped_to(&self.model.limits);
@@ -607,12 +536,7 @@ mod tests {
     const DT: f64 = 0.01;
 
     fn inputs(n_e: f64, u_delta: f64, u_egr: f64, u_vgt: f64) -> Inputs {
-        Inputs {
-            n_e,
-            u_delta,
-            u_egr,
-            u_vgt,
-        }
+        Inputs { n_e, u_delta, u_egr, u_vgt }
     }
 
     /// Steps with a 10 ms communication step until the communication point `n` (t = n·10 ms).
@@ -655,61 +579,42 @@ mod tests {
             if e > worst.0 {
                 worst = (e, name);
             }
-            assert!(
-                e < tol,
-                "{label} {name}: got {v}, reference {r}, rel err {e:.2e}"
-            );
+            assert!(e < tol, "{label} {name}: got {v}, reference {r}, rel err {e:.2e}");
         }
-        eprintln!(
-            "{label}: worst relative error {:.2e} ({})",
-            worst.0, worst.1
-        );
+        eprintln!("{label}: worst relative error {:.2e} ({})", worst.0, worst.1);
         worst.0
     }
 
     const CASE1_BEFORE: [f64; 15] = [
-        149592.1, 153647.5, 0.2250739, 0.1137824, 59779.02, 0.2444666, 0.01389619, 0.2527166,
-        2.090635, 0.05378558, 793.3131, 729.9316, 810.0574, 0.02577702, 313.7504,
+        149592.1, 153647.5, 0.2250739, 0.1137824, 59779.02, 0.2444666, 0.01389619, 0.2527166, 2.090635, 0.05378558,
+        793.3131, 729.9316, 810.0574, 0.02577702, 313.7504,
     ];
     const CASE1_AFTER: [f64; 15] = [
-        155086.4, 160630.1, 0.2232243, 0.1156480, 61617.29, 0.2485542, 0.01888541, 0.2567951,
-        2.146244, 0.07061561, 791.8043, 720.7945, 796.4250, 0.02643663, 313.7260,
+        155086.4, 160630.1, 0.2232243, 0.1156480, 61617.29, 0.2485542, 0.01888541, 0.2567951, 2.146244, 0.07061561,
+        791.8043, 720.7945, 796.4250, 0.02643663, 313.7260,
     ];
     const CASE2_BEFORE: [f64; 15] = [
-        184986.3, 212412.3, 0.1997237, 0.1089755, 68292.28, 0.2345438, 0.08186925, 0.2427938,
-        2.271993, 0.2587417, 769.6197, 690.8051, 749.7100, 0.03122556, 314.6417,
+        184986.3, 212412.3, 0.1997237, 0.1089755, 68292.28, 0.2345438, 0.08186925, 0.2427938, 2.271993, 0.2587417,
+        769.6197, 690.8051, 749.7100, 0.03122556, 314.6417,
     ];
     const CASE2_AFTER: [f64; 15] = [
-        188759.5, 225157.5, 0.1901324, 0.1013061, 68445.88, 0.2202379, 0.1023165, 0.2284822,
-        2.204838, 0.3172068, 760.5237, 692.7278, 750.7461, 0.03245298, 315.2266,
+        188759.5, 225157.5, 0.1901324, 0.1013061, 68445.88, 0.2202379, 0.1023165, 0.2284822, 2.204838, 0.3172068,
+        760.5237, 692.7278, 750.7461, 0.03245298, 315.2266,
     ];
     const CHECK_TIMES: [u64; 10] = [104, 105, 110, 120, 130, 150, 200, 300, 400, 600];
-    const CASE1_WC: [f64; 10] = [
-        0.2444666, 0.2443300, 0.2417792, 0.2396571, 0.2399634, 0.2410381, 0.2432338, 0.2459295,
-        0.2472891, 0.2483047,
-    ];
-    const CASE2_WC: [f64; 10] = [
-        0.2345438, 0.2340820, 0.2263323, 0.2184235, 0.2175660, 0.2178131, 0.2185233, 0.2193895,
-        0.2198260, 0.2201552,
-    ];
+    const CASE1_WC: [f64; 10] =
+        [0.2444666, 0.2443300, 0.2417792, 0.2396571, 0.2399634, 0.2410381, 0.2432338, 0.2459295, 0.2472891, 0.2483047];
+    const CASE2_WC: [f64; 10] =
+        [0.2345438, 0.2340820, 0.2263323, 0.2184235, 0.2175660, 0.2178131, 0.2185233, 0.2193895, 0.2198260, 0.2201552];
 
     /// Spec §6.1: steady-state init, u_vgt step at t = 1 s, 10 ms communication steps.
-    fn step_test(
-        u_vgt0: f64,
-        u_vgt1: f64,
-        before: [f64; 15],
-        after: [f64; 15],
-        wc: [f64; 10],
-    ) -> f64 {
+    fn step_test(u_vgt0: f64, u_vgt1: f64, before: [f64; 15], after: [f64; 15], wc: [f64; 10]) -> f64 {
         let mut pl = Plant::new();
         pl.inputs = inputs(1500.0, 110.0, 80.0, u_vgt0);
         let rep = pl.initialize(0.0).unwrap();
         assert!(rep.converged, "{rep:?}");
         assert!(rep.warnings.is_empty(), "{rep:?}");
-        eprintln!(
-            "steady state: settle time {} s, residual {:.2e}",
-            rep.settle_time, rep.residual
-        );
+        eprintln!("steady state: settle time {} s, residual {:.2e}", rep.settle_time, rep.residual);
         let mut n = 0;
         let mut worst: f64 = 0.0;
         run_to(&mut pl, &mut n, 100);
@@ -750,21 +655,14 @@ mod tests {
     /// t = 20 s.
     #[test]
     fn warm_up_from_simulink_ics() {
-        let mut pl = Plant {
-            init_steady_state: false,
-            ..Plant::new()
-        };
+        let mut pl = Plant { init_steady_state: false, ..Plant::new() };
         let rep = pl.initialize(0.0).unwrap();
         assert_eq!(rep.settle_time, 0.0);
         let mut n = 0;
         let mut worst: f64 = 0.0;
         let mut chk = |pl: &Plant, name: &str, v: f64, r: f64| {
             let e = rel(v, r);
-            assert!(
-                e < 1e-5,
-                "warm-up t = {} {name}: got {v}, reference {r}",
-                pl.time()
-            );
+            assert!(e < 1e-5, "warm-up t = {} {name}: got {v}, reference {r}", pl.time());
             worst = worst.max(e);
         };
         run_to(&mut pl, &mut n, 5);
@@ -779,35 +677,18 @@ mod tests {
         chk(&pl, "n_t", pl.outputs().n_t, 59384.56);
         eprintln!("warm-up checkpoints: worst relative error {worst:.2e}");
         run_to(&mut pl, &mut n, 2000);
-        compare(
-            "case 1 warm-up at 20 s vs before column",
-            &pl.outputs(),
-            CASE1_BEFORE,
-            1e-5,
-        );
+        compare("case 1 warm-up at 20 s vs before column", &pl.outputs(), CASE1_BEFORE, 1e-5);
         // Case 2 warm-up.
-        let mut pl2 = Plant {
-            init_steady_state: false,
-            inputs: inputs(1500.0, 110.0, 80.0, 30.0),
-            ..Plant::new()
-        };
+        let mut pl2 = Plant { init_steady_state: false, inputs: inputs(1500.0, 110.0, 80.0, 30.0), ..Plant::new() };
         pl2.initialize(0.0).unwrap();
         let mut n2 = 0;
         run_to(&mut pl2, &mut n2, 2000);
-        compare(
-            "case 2 warm-up at 20 s vs before column",
-            &pl2.outputs(),
-            CASE2_BEFORE,
-            1e-5,
-        );
+        compare("case 2 warm-up at 20 s vs before column", &pl2.outputs(), CASE2_BEFORE, 1e-5);
     }
 
     #[test]
     fn simulink_ics_initial_outputs() {
-        let mut pl = Plant {
-            init_steady_state: false,
-            ..Plant::new()
-        };
+        let mut pl = Plant { init_steady_state: false, ..Plant::new() };
         pl.initialize(0.0).unwrap();
         let s = pl.outputs();
         assert_eq!(s.lambda_O, 0.0);
@@ -822,38 +703,19 @@ mod tests {
     /// the memory output lags one step.
     #[test]
     fn memory_semantics_one_step_lag() {
-        let mut pl = Plant {
-            init_steady_state: false,
-            ..Plant::new()
-        };
+        let mut pl = Plant { init_steady_state: false, ..Plant::new() };
         pl.initialize(0.0).unwrap();
         let p = Params::default();
         let (x0, m0) = (*pl.state(), *pl.memory());
         let u = pl.inputs.saturated();
-        let ev = |x: &State, m: &Memory| {
-            evaluate(
-                &p,
-                &Modes::default(),
-                &ActiveFaults::NONE,
-                x,
-                m,
-                &u,
-                0.0,
-                0.0,
-            )
-        };
+        let ev = |x: &State, m: &Memory| evaluate(&p, &Modes::default(), &ActiveFaults::NONE, x, m, &u, 0.0, 0.0);
         let (k1, s0, m1) = ev(&x0, &m0);
         assert_eq!((s0.x_r, s0.T_1), (m0.x_r, m0.t_1));
         let h = pl.h_max;
         // Hand-made RK4 step with m0 in every stage.
         let f = |v: &SVector<f64, 8>| ev(&State::from_vector(v), &m0).0.to_vector();
-        let x1 = State::from_vector(&crate::integrator::rk4_step_from_k1(
-            f,
-            &x0.to_vector(),
-            &k1.to_vector(),
-            h,
-        ))
-        .clamped(&p);
+        let x1 = State::from_vector(&crate::integrator::rk4_step_from_k1(f, &x0.to_vector(), &k1.to_vector(), h))
+            .clamped(&p);
         pl.do_step(h).unwrap();
         assert_eq!(*pl.state(), x1);
         assert_eq!(*pl.memory(), m1);
@@ -870,10 +732,7 @@ mod tests {
     /// §3.2: internal steps are split at t_i + τ (h = 2 ms does not divide τ_degr = 65 ms).
     #[test]
     fn breakpoint_splitting() {
-        let mut pl = Plant {
-            h_max: 2e-3,
-            ..Plant::new()
-        };
+        let mut pl = Plant { h_max: 2e-3, ..Plant::new() };
         pl.initialize(0.0).unwrap();
         let mut n = 0;
         run_to(&mut pl, &mut n, 100);
@@ -939,16 +798,9 @@ mod tests {
     }
 
     fn faulty_pair(f: Faults, u: Inputs) -> (Plant, Plant) {
-        let mut nominal = Plant {
-            inputs: u,
-            ..Plant::new()
-        };
+        let mut nominal = Plant { inputs: u, ..Plant::new() };
         nominal.initialize(0.0).unwrap();
-        let mut faulty = Plant {
-            faults: f,
-            inputs: u,
-            ..Plant::new()
-        };
+        let mut faulty = Plant { faults: f, inputs: u, ..Plant::new() };
         faulty.initialize(0.0).unwrap();
         (nominal, faulty)
     }
@@ -963,13 +815,8 @@ mod tests {
 
     #[test]
     fn egr_and_vgt_flow_faults_act_exactly_from_onset() {
-        let f = Faults {
-            egr_flow: 0.1,
-            egr_flow_time: 2.0005,
-            vgt_flow: -0.2,
-            vgt_flow_time: 2.0005,
-            ..Faults::default()
-        };
+        let f =
+            Faults { egr_flow: 0.1, egr_flow_time: 2.0005, vgt_flow: -0.2, vgt_flow_time: 2.0005, ..Faults::default() };
         let (mut nom, mut fl) = faulty_pair(f, inputs(1500.0, 110.0, 80.0, 75.0));
         for _ in 0..200 {
             nom.do_step(DT).unwrap();
@@ -985,12 +832,7 @@ mod tests {
         nom.do_step(0.0005).unwrap();
         assert_eq!(fl.state(), nom.state());
         let (sf, sn) = (fl.outputs(), nominal_outputs_at_same_state(&fl));
-        assert!(
-            rel(sf.W_egr, 1.1 * sn.W_egr) < 1e-14,
-            "{} {}",
-            sf.W_egr,
-            sn.W_egr
-        );
+        assert!(rel(sf.W_egr, 1.1 * sn.W_egr) < 1e-14, "{} {}", sf.W_egr, sn.W_egr);
         assert!(rel(sf.W_t, 0.8 * sn.W_t) < 1e-14);
         // One communication step across the onset equals two steps meeting at it.
         fl2.do_step(DT).unwrap();
@@ -1004,11 +846,7 @@ mod tests {
 
     #[test]
     fn egr_leak_flows_with_closed_valve() {
-        let f = Faults {
-            egr_leak: 0.005,
-            egr_leak_time: 1.0,
-            ..Faults::default()
-        };
+        let f = Faults { egr_leak: 0.005, egr_leak_time: 1.0, ..Faults::default() };
         let (mut nom, mut fl) = faulty_pair(f, inputs(1500.0, 110.0, 0.0, 75.0));
         for _ in 0..99 {
             fl.do_step(DT).unwrap();
@@ -1029,11 +867,7 @@ mod tests {
     #[test]
     fn stuck_actuators_hold_their_position() {
         // With actuator dynamics: the lag states freeze at onset.
-        let f = Faults {
-            egr_stuck_time: 1.0,
-            vgt_stuck_time: 1.0,
-            ..Faults::default()
-        };
+        let f = Faults { egr_stuck_time: 1.0, vgt_stuck_time: 1.0, ..Faults::default() };
         let (_, mut fl) = faulty_pair(f, inputs(1500.0, 110.0, 80.0, 75.0));
         for _ in 0..100 {
             fl.do_step(DT).unwrap();
@@ -1047,18 +881,10 @@ mod tests {
         }
         assert_eq!(fl.outputs().u_egr, 30.0);
         // Without actuator dynamics: the saturated command at onset is held.
-        let f = Faults {
-            egr_stuck_time: 0.5,
-            vgt_stuck_time: 0.5,
-            ..Faults::default()
-        };
+        let f = Faults { egr_stuck_time: 0.5, vgt_stuck_time: 0.5, ..Faults::default() };
         let mut pl = Plant {
             faults: f,
-            modes: Modes {
-                egr_actuator_dynamics: false,
-                vgt_actuator_dynamics: false,
-                converged_loop: false,
-            },
+            modes: Modes { egr_actuator_dynamics: false, vgt_actuator_dynamics: false, converged_loop: false },
             inputs: inputs(1500.0, 110.0, 120.0, 10.0), // saturated to 100 / 20
             ..Plant::new()
         };
@@ -1117,10 +943,7 @@ mod tests {
             fl.do_step(DT).unwrap();
             assert_eq!(fl.state(), nom.state());
             let (mf, sn) = (fl.measured(), nom.outputs());
-            assert_eq!(
-                (mf.p_im_true, mf.p_em_true, mf.W_c_true),
-                (sn.p_im, sn.p_em, sn.W_c)
-            );
+            assert_eq!((mf.p_im_true, mf.p_em_true, mf.W_c_true), (sn.p_im, sn.p_em, sn.W_c));
             let t = (i + 1) as f64 * DT;
             let bim = if t > 1.0 - 1e-9 { 1000.0 } else { 0.0 };
             let bwc = if t > 1.5 - 1e-9 { 0.01 } else { 0.0 };
@@ -1134,27 +957,15 @@ mod tests {
 
     #[test]
     fn invalid_configuration_is_rejected() {
-        let mut pl = Plant {
-            h_max: 6e-3,
-            ..Plant::new()
-        };
+        let mut pl = Plant { h_max: 6e-3, ..Plant::new() };
         assert!(pl.initialize(0.0).unwrap_err().contains("h_max"));
         pl.h_max = 0.0;
         assert!(pl.initialize(0.0).is_err());
         pl.h_max = 3e-3;
         let rep = pl.initialize(0.0).unwrap();
         assert!(rep.warnings.iter().any(|w| w.contains("h_max")));
-        let mut pl = Plant {
-            faults: Faults {
-                egr_leak: -1.0,
-                ..Faults::default()
-            },
-            ..Plant::new()
-        };
-        assert_eq!(
-            pl.initialize(0.0).unwrap_err(),
-            "fault_egr_leak must be >= 0 kg/s, got -1"
-        );
+        let mut pl = Plant { faults: Faults { egr_leak: -1.0, ..Faults::default() }, ..Plant::new() };
+        assert_eq!(pl.initialize(0.0).unwrap_err(), "fault_egr_leak must be >= 0 kg/s, got -1");
         let mut pl = Plant::new();
         pl.params.V_em = -1.0;
         assert!(pl.initialize(0.0).unwrap_err().contains("V_em"));
@@ -1164,10 +975,7 @@ mod tests {
         let rep = pl.initialize(0.0).unwrap();
         assert!(rep.warnings.iter().any(|w| w.contains("n_e")), "{rep:?}");
         // Non-finite inputs: rejected at set time or at the latest by do_step.
-        assert!(
-            pl.try_set_inputs(inputs(f64::NAN, 110.0, 80.0, 75.0))
-                .is_err()
-        );
+        assert!(pl.try_set_inputs(inputs(f64::NAN, 110.0, 80.0, 75.0)).is_err());
         pl.set_inputs(inputs(1500.0, 110.0, f64::INFINITY, 75.0));
         assert_eq!(pl.inputs.u_egr, 80.0);
         assert!(pl.do_step(DT).unwrap_err().contains("u_egr"));
@@ -1189,16 +997,9 @@ mod tests {
         };
         for modes in [
             Modes::default(),
-            Modes {
-                egr_actuator_dynamics: false,
-                vgt_actuator_dynamics: false,
-                converged_loop: true,
-            },
+            Modes { egr_actuator_dynamics: false, vgt_actuator_dynamics: false, converged_loop: true },
         ] {
-            let mut pl = Plant {
-                modes,
-                ..Plant::new()
-            };
+            let mut pl = Plant { modes, ..Plant::new() };
             pl.initialize(0.0).unwrap();
             for k in 0..1500 {
                 if k % 20 == 0 {

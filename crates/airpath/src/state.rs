@@ -57,16 +57,8 @@ impl Limits {
 
 impl State {
     /// All zeros (also the "zero derivative").
-    pub const ZERO: State = State {
-        p_im: 0.0,
-        p_em: 0.0,
-        x_oim: 0.0,
-        x_oem: 0.0,
-        omega_t: 0.0,
-        u_egr1: 0.0,
-        u_egr2: 0.0,
-        u_vgt_act: 0.0,
-    };
+    pub const ZERO: State =
+        State { p_im: 0.0, p_em: 0.0, x_oim: 0.0, x_oem: 0.0, omega_t: 0.0, u_egr1: 0.0, u_egr2: 0.0, u_vgt_act: 0.0 };
 
     /// The Simulink initial conditions of spec table 1.2 (X_Oim = X_Oem = 0, the integrator
     /// default), with the actuator states at `uInit_egr` / `uInit_vgt`.
@@ -136,47 +128,23 @@ impl State {
 
     /// The state as an array, in table 1.2 order.
     pub fn to_array(&self) -> [f64; N_STATES] {
-        [
-            self.p_im,
-            self.p_em,
-            self.x_oim,
-            self.x_oem,
-            self.omega_t,
-            self.u_egr1,
-            self.u_egr2,
-            self.u_vgt_act,
-        ]
+        [self.p_im, self.p_em, self.x_oim, self.x_oem, self.omega_t, self.u_egr1, self.u_egr2, self.u_vgt_act]
     }
 
     /// The first non-finite component, by its name, if any.
     pub fn first_non_finite(&self) -> Option<(&'static str, f64)> {
-        STATE_NAMES
-            .iter()
-            .zip(self.to_array())
-            .find(|(_, v)| !v.is_finite())
-            .map(|(n, v)| (*n, v))
+        STATE_NAMES.iter().zip(self.to_array()).find(|(_, v)| !v.is_finite()).map(|(n, v)| (*n, v))
     }
 
     /// max_i |self_i| / s_i with the scaling of spec §3.4 (used on derivatives).
     pub fn scaled_max_abs(&self) -> f64 {
-        self.to_array()
-            .iter()
-            .zip(STEADY_STATE_SCALE)
-            .fold(0.0, |acc, (v, s)| acc.max(v.abs() / s))
+        self.to_array().iter().zip(STEADY_STATE_SCALE).fold(0.0, |acc, (v, s)| acc.max(v.abs() / s))
     }
 }
 
 /// FMI names of the states, in table 1.2 order.
-pub const STATE_NAMES: [&str; N_STATES] = [
-    "p_im",
-    "p_em",
-    "X_Oim",
-    "X_Oem",
-    "omega_t",
-    "u_egr1",
-    "u_egr2",
-    "u_vgt_act",
-];
+pub const STATE_NAMES: [&str; N_STATES] =
+    ["p_im", "p_em", "X_Oim", "X_Oem", "omega_t", "u_egr1", "u_egr2", "u_vgt_act"];
 
 #[cfg(test)]
 mod tests {

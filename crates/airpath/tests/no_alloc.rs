@@ -25,21 +25,12 @@ fn do_step_does_not_allocate() {
     for k in 0..500 {
         if k % 7 == 0 {
             let v = 50.0 + (k % 40) as f64;
-            pl.set_inputs(Inputs {
-                n_e: 1500.0,
-                u_delta: 110.0,
-                u_egr: 80.0 - (k % 30) as f64,
-                u_vgt: v,
-            });
+            pl.set_inputs(Inputs { n_e: 1500.0, u_delta: 110.0, u_egr: 80.0 - (k % 30) as f64, u_vgt: v });
         }
         pl.do_step(0.01).unwrap();
         acc += pl.outputs().W_c + pl.measured().p_im;
     }
     let after = allocations();
     assert!(acc.is_finite());
-    assert_eq!(
-        after - before,
-        0,
-        "allocations during 500 communication steps"
-    );
+    assert_eq!(after - before, 0, "allocations during 500 communication steps");
 }
