@@ -5,3 +5,4 @@ source "$(dirname "$0")/env.sh"
 cd "$ROOT"
 cargo xtask fmu
 "$PY" scripts/main_job.py --out "$ROOT/out"
+"$PY" scripts/closed_loop_job.py --out "$ROOT/out"

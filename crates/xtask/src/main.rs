@@ -23,13 +23,22 @@ struct Fmu {
     doc: fn() -> Result<String, String>,
 }
 
-const FMUS: &[Fmu] = &[Fmu {
-    id: "DieselAirPath",
-    package: "airpath-fmu",
-    lib_file: "libairpath_fmu.so",
-    xml: fmi2::model_description::<airpath::fmu::DieselAirPath>,
-    doc: || fmi2::documentation_html::<airpath::fmu::DieselAirPath>(airpath::README),
-}];
+const FMUS: &[Fmu] = &[
+    Fmu {
+        id: "DieselAirPath",
+        package: "airpath-fmu",
+        lib_file: "libairpath_fmu.so",
+        xml: fmi2::model_description::<airpath::fmu::DieselAirPath>,
+        doc: || fmi2::documentation_html::<airpath::fmu::DieselAirPath>(airpath::README),
+    },
+    Fmu {
+        id: "AirPathFTC",
+        package: "ftc-fmu",
+        lib_file: "libftc_fmu.so",
+        xml: fmi2::model_description::<ftc::fmu::AirPathFTC>,
+        doc: || fmi2::documentation_html::<ftc::fmu::AirPathFTC>(FTC_INTRO),
+    },
+];
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().expect("workspace root")
@@ -128,3 +137,6 @@ fn main() -> ExitCode {
         }
     }
 }
+
+/// Introductory text of the AirPathFTC documentation.
+const FTC_INTRO: &str = "Sliding-mode fault detection and fault tolerant control of the EGR/VGT diesel air path (spec controller.md; thesis Ch. 4.5-4.6, 5, 6).";

@@ -1,0 +1,513 @@
+//! The controller: one sample per [`Controller::step`] call (allocation-free).
+//!
+//! Per sample (spec `controller.md` §1–§4):
+//! 1. λ_O^d, x_egr^d from the map (or the inputs) → W_c^d, W_egr^d, p_im^d, p_em^d (corrected
+//!    transform, η_cmt and T_em at the set-point) → τ_f prefilter with derivative feed-forward;
+//! 2. the reduced model scheduled on the measured signals (η_cmt = η_c η_tm from the maps);
+//! 3. the sliding-mode law → desired ṡ = v → flows U = Gn⁻¹(v − N) (thesis 5.30–5.31);
+//! 4. fault compensation U_cmd = (U − [L̂, 0]) / (1 + Δ̂) → positions (thesis 4.28–4.33);
+//!    priority reallocation when an actuator saturates;
+//! 5. directional conditional integration; adaptation Φ = Gn diag(U_cmd), frozen while
+//!    saturated; detection; leak estimate.
+
+use airpath::Params as PlantParams;
+use serde::{Deserialize, Serialize};
+
+use crate::adaptation::{adapt, regressor};
+use crate::antiwindup::directional;
+use crate::fdi::{Detector, EgrReplica, LeakEstimator, LeakTuning};
+use crate::inversion::{Position, egr_position, vgt_position};
+use crate::model::{ModelConsts, Operating, Reduced, egr_flow, reduced, vgt_flow, w_ei};
+use crate::params::{Algorithm, Discretisation, Params, SetpointSource};
+use crate::setpoint::{Prefilter, Targets, Transform, Warm, map_lookup};
+use crate::sta::{LawOut, ism, ism_bumpless_z, pi, sta, sta_bumpless_z, vgsta, vgsta_bumpless_z, vgsta_gains};
+
+/// The controller's inputs at one sample.
+#[allow(non_snake_case)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Measurements {
+    /// Engine speed [rpm].
+    pub n_e: f64,
+    /// Injected fuel [mg/cycle].
+    pub u_delta: f64,
+    /// Intake manifold pressure [Pa].
+    pub p_im: f64,
+    /// Exhaust manifold pressure [Pa].
+    pub p_em: f64,
+    /// Compressor mass flow [kg/s].
+    pub W_c: f64,
+    /// Turbo speed [rad/s].
+    pub omega_t: f64,
+    /// Exhaust manifold temperature [K].
+    pub T_em: f64,
+    /// λ_O set-point input (setpoint_source = Inputs).
+    pub lambda_O_ref_in: f64,
+    /// x_egr set-point input (setpoint_source = Inputs).
+    pub x_egr_ref_in: f64,
+}
+
+impl Default for Measurements {
+    fn default() -> Self {
+        Measurements {
+            n_e: 1500.0,
+            u_delta: 120.0,
+            p_im: 1.6e5,
+            p_em: 1.9e5,
+            W_c: 0.25,
+            omega_t: 8000.0,
+            T_em: 750.0,
+            lambda_O_ref_in: 2.0,
+            x_egr_ref_in: 0.25,
+        }
+    }
+}
+
+/// The controller's outputs (held between samples).
+#[allow(non_snake_case)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Output {
+    /// EGR command [%].
+    pub u_egr: f64,
+    /// VGT command [%].
+    pub u_vgt: f64,
+    /// λ_O^d [-].
+    pub lambda_O_ref: f64,
+    /// x_egr^d [-].
+    pub x_egr_ref: f64,
+    /// Prefiltered W_c^d [kg/s].
+    pub W_c_ref: f64,
+    /// Prefiltered p_im^d [Pa].
+    pub p_im_ref: f64,
+    /// Prefiltered p_em^d [Pa].
+    pub p_em_ref: f64,
+    /// Unfiltered W_c^d [kg/s].
+    pub W_c_ref_raw: f64,
+    /// Unfiltered p_em^d [Pa].
+    pub p_em_ref_raw: f64,
+    /// S1 = (W_c − W_c^d)/W_c^d, relative tracking error [-].
+    pub S_1: f64,
+    /// S2 = (p_em − p_em^d)/p_em^d [-].
+    pub S_2: f64,
+    /// Normalised sliding variable s1 (ΔW_c / w_scale).
+    pub s1: f64,
+    /// Normalised sliding variable s2 (Δp_em / p_scale).
+    pub s2: f64,
+    /// Demanded EGR flow (actual, after reallocation) [kg/s].
+    pub W_egr_dem: f64,
+    /// Demanded turbine flow [kg/s].
+    pub W_t_dem: f64,
+    /// Nominal EGR valve flow of the command [kg/s].
+    pub W_egr_cmd: f64,
+    /// Nominal turbine flow of the command [kg/s].
+    pub W_t_cmd: f64,
+    /// Δ̂ EGR.
+    pub Delta_hat_egr: f64,
+    /// Δ̂ VGT.
+    pub Delta_hat_vgt: f64,
+    /// Additive EGR leak estimate [kg/s].
+    pub leak_hat_egr: f64,
+    /// Balance-measured EGR flow [kg/s].
+    pub W_egr_meas: f64,
+    /// Nominal valve flow at the replica (acting) valve position [kg/s].
+    pub W_egr_nom_act: f64,
+    /// Multiplicative part of the leak regression [-].
+    pub leak_delta_ls: f64,
+    /// EGR fault detected.
+    pub fault_egr: bool,
+    /// VGT fault detected.
+    pub fault_vgt: bool,
+    /// EGR leak detected.
+    pub fault_leak: bool,
+    /// EGR fault type (+1 over-flow, −1 under-flow, 0 none).
+    pub fault_egr_type: i32,
+    /// VGT fault type.
+    pub fault_vgt_type: i32,
+    /// EGR command saturated.
+    pub sat_egr: bool,
+    /// VGT command saturated.
+    pub sat_vgt: bool,
+    /// Detection gated (set-point step within fdi_gate).
+    pub fdi_gated: bool,
+    /// Integrator states z (row 1, row 2).
+    pub z1: f64,
+    /// Integrator row 2.
+    pub z2: f64,
+    /// Desired ṡ row 1.
+    pub v1: f64,
+    /// Desired ṡ row 2.
+    pub v2: f64,
+    /// Scheduled η_cmt on the measured signals.
+    pub eta_cmt: f64,
+    /// η_cmt at the set-point.
+    pub eta_cmt_ref: f64,
+    /// Reduced-model a [1/s].
+    pub a: f64,
+    /// Reduced-model b [1/s].
+    pub b: f64,
+    /// VGSTA gain k1 of row 1 (or the STA k1).
+    pub k1_1: f64,
+    /// VGSTA gain k1 of row 2.
+    pub k1_2: f64,
+    /// Samples taken.
+    pub samples: u64,
+}
+
+/// The controller state (everything serialisable for FMU snapshots; no heap).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Controller {
+    p: Params,
+    plant: PlantParams,
+    consts: ModelConsts,
+    transform: Transform,
+    warm: Warm,
+    started: bool,
+    filt: Prefilter,
+    z: [f64; 2],
+    delta: [f64; 2],
+    leak: LeakEstimator,
+    replica: EgrReplica,
+    det: Detector,
+    prev_n_e: f64,
+    prev_u_delta: f64,
+    prev_raw: Targets,
+    last_step: f64,
+    prev_egr_pos: f64,
+    op_f: [f64; 2],
+    prev_sat: [i8; 2],
+    out: Output,
+}
+
+/// Measured signals after the safety clamps of spec §8.10.
+fn sanitise(pp: &PlantParams, y: &Measurements) -> Operating {
+    Operating {
+        n_e: y.n_e.clamp(500.0, 2000.0),
+        u_delta: y.u_delta.clamp(1.0, 250.0),
+        p_im: y.p_im.max(1.005 * pp.p_amb),
+        p_em: y.p_em.max(1.001 * pp.p_amb),
+        W_c: y.W_c.max(1e-3),
+        omega_t: y.omega_t.max(500.0),
+        T_em: y.T_em.clamp(300.0, 1500.0),
+    }
+}
+
+impl Controller {
+    /// A controller with parameters `p` (validated) for the plant parameters `plant`.
+    pub fn new(p: Params, plant: PlantParams) -> Result<Self, String> {
+        p.validate()?;
+        plant.validate()?;
+        let out = Output { u_egr: p.u_egr_start, u_vgt: p.u_vgt_start, ..Output::default() };
+        let replica = EgrReplica::new(&plant, p.u_egr_start, p.sample_period);
+        Ok(Controller {
+            consts: ModelConsts::new(&plant),
+            transform: Transform::new(&plant),
+            plant,
+            warm: Warm::default(),
+            started: false,
+            filt: Prefilter::default(),
+            z: [0.0; 2],
+            delta: [0.0; 2],
+            leak: LeakEstimator::default(),
+            replica,
+            det: Detector::default(),
+            prev_n_e: 0.0,
+            prev_u_delta: 0.0,
+            prev_raw: Targets::default(),
+            last_step: 0.0,
+            prev_egr_pos: p.u_egr_start,
+            op_f: [0.0; 2],
+            prev_sat: [0; 2],
+            out,
+            p,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &Params {
+        &self.p
+    }
+
+    /// The latest outputs (before the first sample: the bumpless start positions).
+    pub fn output(&self) -> &Output {
+        &self.out
+    }
+
+    /// Whether the first sample has been taken.
+    pub fn started(&self) -> bool {
+        self.started
+    }
+
+    /// Back to the state before the first sample (parameters kept).
+    pub fn reset(&mut self) {
+        let p = self.p.clone();
+        let plant = self.plant.clone();
+        *self = Controller::new(p, plant).expect("validated before");
+    }
+
+    /// One sample at time `t` [s] from the measurements `y`; returns the new outputs.
+    pub fn step(&mut self, t: f64, y: &Measurements) -> &Output {
+        let p = &self.p;
+        let pp = &self.plant;
+        let h = p.sample_period;
+        let op = sanitise(pp, y);
+
+        // 1. Set-points.
+        let (lam, x) = match p.setpoint_source {
+            SetpointSource::Map => {
+                let nd = map_lookup(op.n_e, op.u_delta);
+                (nd.lambda_O, nd.x_egr)
+            }
+            SetpointSource::Inputs => {
+                let l = if y.lambda_O_ref_in.is_finite() { y.lambda_O_ref_in.clamp(1.0, 20.0) } else { 2.0 };
+                let xr = if y.x_egr_ref_in.is_finite() { y.x_egr_ref_in.clamp(0.0, 0.6) } else { 0.0 };
+                (l, xr)
+            }
+        };
+        let raw = self.transform.targets(op.n_e, op.u_delta, lam, x, p.pem_bracket_min, &mut self.warm);
+        if self.started {
+            let jump = (op.n_e - self.prev_n_e).abs() > p.step_n_e
+                || (op.u_delta - self.prev_u_delta).abs() > p.step_u_delta
+                || ((raw.W_c - self.prev_raw.W_c) / self.prev_raw.W_c).abs() > p.step_rel
+                || ((raw.p_em - self.prev_raw.p_em) / self.prev_raw.p_em).abs() > p.step_rel;
+            if jump {
+                self.last_step = t;
+            }
+        } else {
+            self.last_step = t;
+        }
+        self.prev_n_e = op.n_e;
+        self.prev_u_delta = op.u_delta;
+        self.prev_raw = raw;
+
+        // Bumpless start: references start at the measured outputs, the nominal flows of the
+        // start positions.
+        let w0 =
+            [egr_flow(pp, p.u_egr_start, op.p_im, op.p_em, op.T_em), vgt_flow(pp, p.u_vgt_start, op.p_em, op.T_em)];
+        if !self.started {
+            self.filt = Prefilter::new([op.W_c, op.p_em, op.p_im, w0[0], w0[1]]);
+        }
+        self.filt.update([raw.W_c, raw.p_em, raw.p_im, raw.W_egr, raw.W_t], h, p.tau_f);
+        let f = self.filt;
+
+        // 2. Reduced model with the set-point derivatives fed forward (n_e, u_δ of the drift
+        // optionally filtered).
+        if !self.started || p.tau_op <= 0.0 {
+            self.op_f = [op.n_e, op.u_delta];
+        } else {
+            let al = 1.0 - (-h / p.tau_op).exp();
+            self.op_f[0] += al * (op.n_e - self.op_f[0]);
+            self.op_f[1] += al * (op.u_delta - self.op_f[1]);
+        }
+        let op_m = Operating { n_e: self.op_f[0], u_delta: self.op_f[1], ..op };
+        let red: Reduced = reduced(pp, &self.consts, &op_m, p.tau, p.w_scale, p.p_scale, f.dy[0], f.dy[1]);
+        let s = [(op.W_c - f.y[0]) / p.w_scale, (op.p_em - f.y[1]) / p.p_scale];
+
+        // VGSTA gains: ρ1 = 0, ρ2 = 2 Σ_k |Gn_ik| Δ̄_k |Ẇ_k^d| on the prefiltered set-point flows
+        // (spec §1; the measured Ẇ of the thesis feeds chattering back into the gains).
+        let (mut k1v, mut k2v) = match p.algorithm {
+            Algorithm::CESTA | Algorithm::CESTA_L2 => (p.cesta_k1, p.cesta_k2),
+            _ => (p.sta_k1, p.sta_k2),
+        };
+        let ism_m = if p.algorithm == Algorithm::ISM_ADAPTIVE { p.isma_m } else { p.ism_m };
+        if p.algorithm == Algorithm::VGSTA {
+            for i in 0..2 {
+                let rho2 = 2.0
+                    * (red.g[i][0].abs() * p.vg_delta_bar[0] * f.dy[3].abs()
+                        + red.g[i][1].abs() * p.vg_delta_bar[1] * f.dy[4].abs());
+                let (a, b) = vgsta_gains(p.vg_eps, p.vg_beta, p.vg_delta, 0.0, rho2, p.vg_k1_max);
+                k1v[i] = a;
+                k2v[i] = b;
+            }
+        }
+
+        // Bumpless integrator initialisation: v0 = ṡ of the start command (Δ̂ = 0).
+        if !self.started {
+            let v0 = red.sdot(w0);
+            for i in 0..2 {
+                self.z[i] = match p.algorithm {
+                    Algorithm::STA | Algorithm::CESTA | Algorithm::CESTA_L2 => {
+                        sta_bumpless_z(s[i], v0[i], k1v[i], k2v[i], h, p.discretisation, p.eps_bl)
+                    }
+                    Algorithm::VGSTA => vgsta_bumpless_z(s[i], v0[i], k1v[i], p.vg_k3, p.discretisation, p.eps_bl),
+                    Algorithm::ISM | Algorithm::ISM_ADAPTIVE => ism_bumpless_z(s[i], v0[i], p.ism_lambda, ism_m),
+                    Algorithm::PI => v0[i] + p.pi_kp[i] * s[i],
+                };
+            }
+        }
+
+        // 3. The law.
+        let mut law = [LawOut::default(); 2];
+        for i in 0..2 {
+            law[i] = match p.algorithm {
+                Algorithm::STA | Algorithm::CESTA | Algorithm::CESTA_L2 => {
+                    sta(s[i], self.z[i], k1v[i], k2v[i], h, p.discretisation, p.eps_bl)
+                }
+                Algorithm::VGSTA => vgsta(s[i], self.z[i], k1v[i], k2v[i], p.vg_k3, h, p.discretisation, p.eps_bl),
+                Algorithm::ISM | Algorithm::ISM_ADAPTIVE => {
+                    ism(s[i], self.z[i], p.ism_lambda, ism_m, p.ism_sigma, h, p.discretisation, p.eps_bl)
+                }
+                Algorithm::PI => pi(s[i], self.z[i], p.pi_kp[i], p.pi_ki[i]),
+            };
+        }
+        let v = [law[0].v, law[1].v];
+        let dv_dz = if matches!(p.algorithm, Algorithm::ISM | Algorithm::ISM_ADAPTIVE) { -1.0 } else { 1.0 };
+
+        // 4. Flows, compensation, inversion, reallocation.
+        let adaptive = p.algorithm.adaptive();
+        let d = if adaptive { self.delta } else { [0.0; 2] };
+        let leak_c = if self.leak.flag { self.leak.leak_comp } else { 0.0 };
+        let mut u = red.flows_for(v);
+        // Effective position limits: the actuator range intersected with the slew-rate limit
+        // around the last command, so that a rate-limited actuator is handled exactly like a
+        // saturated one (reallocation, directional integration, frozen estimate).
+        let rate_box = |lo: f64, hi: f64, prev: f64, rate: f64| -> (f64, f64) {
+            if self.started && rate > 0.0 {
+                let d = rate * h;
+                ((prev - d).max(lo).min(hi), (prev + d).min(hi).max(lo))
+            } else {
+                (lo, hi)
+            }
+        };
+        let (elo, ehi) = rate_box(p.u_egr_min, p.u_egr_max, self.out.u_egr, p.rate_egr);
+        let (vlo, vhi) = rate_box(p.u_vgt_min, p.u_vgt_max, self.out.u_vgt, p.rate_vgt);
+        let inv_e = |w: f64| egr_position(pp, w, op.p_im, op.p_em, op.T_em, elo, ehi);
+        let inv_v = |w: f64| vgt_position(pp, w, op.p_em, op.T_em, vlo, vhi);
+        let mut pe: Position = inv_e((u[0] - leak_c) / (1.0 + d[0]));
+        let mut pv: Position = inv_v(u[1] / (1.0 + d[1]));
+        // Saturation hysteresis: a saturated actuator stays in the saturated mode until the
+        // unconstrained demand is `sat_hyst` inside its range (avoids switching between the
+        // decoupled and the reallocated law at every sample).
+        let stick = |q: Position, prev: i8, lo: f64, hi: f64| -> Position {
+            if prev > 0 && q.sat == 0 && q.raw > hi - p.sat_hyst {
+                Position { raw: q.raw, pos: hi, sat: 1 }
+            } else if prev < 0 && q.sat == 0 && q.raw < lo + p.sat_hyst {
+                Position { raw: q.raw, pos: lo, sat: -1 }
+            } else {
+                q
+            }
+        };
+        pe = stick(pe, self.prev_sat[0], p.u_egr_min, p.u_egr_max);
+        pv = stick(pv, self.prev_sat[1], p.u_vgt_min, p.u_vgt_max);
+        if pe.sat != 0 {
+            // EGR saturated: the VGT serves the p_em row with the EGR flow really obtained.
+            let u1 = (1.0 + d[0]) * egr_flow(pp, pe.pos, op.p_im, op.p_em, op.T_em) + leak_c;
+            u[0] = u1;
+            u[1] = (v[1] - red.n[1] - red.g[1][0] * u1) / red.g[1][1];
+            pv = stick(inv_v(u[1] / (1.0 + d[1])), self.prev_sat[1], p.u_vgt_min, p.u_vgt_max);
+        } else if pv.sat != 0 {
+            // Only the VGT saturated: the EGR serves the W_c row.
+            let u2 = (1.0 + d[1]) * vgt_flow(pp, pv.pos, op.p_em, op.T_em);
+            u[1] = u2;
+            u[0] = (v[0] - red.n[0] - red.g[0][1] * u2) / red.g[0][0];
+            pe = stick(inv_e((u[0] - leak_c) / (1.0 + d[0])), self.prev_sat[0], p.u_egr_min, p.u_egr_max);
+        }
+        self.prev_sat = [pe.sat, pv.sat];
+        let sat = [pe.sat, pv.sat];
+        let w_nom = [egr_flow(pp, pe.pos, op.p_im, op.p_em, op.T_em), vgt_flow(pp, pv.pos, op.p_em, op.T_em)];
+
+        // 5. Integrators with directional conditional integration.
+        for i in 0..2 {
+            let zd = directional(law[i].zdot, sat[i], dv_dz);
+            self.z[i] += h * zd;
+        }
+        // Adaptation.
+        if adaptive {
+            let phi = regressor(&red.g, w_nom);
+            let w = match p.algorithm {
+                Algorithm::CESTA => [k2v[0] * law[0].sign, k2v[1] * law[1].sign],
+                Algorithm::CESTA_L2 => [law[0].w_l2, law[1].w_l2],
+                _ => [law[0].sign, law[1].sign],
+            };
+            let any = sat[0] != 0 || sat[1] != 0;
+            let mut frozen = if p.freeze_all { [any, any] } else { [sat[0] != 0, sat[1] != 0] };
+            // A suspected, not yet confirmed leak must not be learnt as a multiplicative fault.
+            let tune = LeakTuning {
+                window: p.leak_window,
+                ridge: p.leak_ridge,
+                threshold: p.leak_threshold,
+                hold: p.fdi_hold,
+                delta_max: p.leak_delta_max,
+                reset: p.leak_reset,
+            };
+            if !self.leak.flag && self.leak.suspected(&tune) {
+                frozen[0] = true;
+            }
+            adapt(&mut self.delta, &phi, w, p.gamma, p.phi0, h, frozen, p.delta_min, p.delta_max);
+        }
+        // Leak estimate: intake-balance EGR flow against the nominal flow at the replica
+        // position (the valve position that acts now).
+        let gated = t - self.last_step < p.fdi_gate - 1e-9;
+        let wei = w_ei(pp, &self.consts, op.p_im, op.n_e);
+        let w_nom_act = egr_flow(pp, self.replica.position(), op.p_im, op.p_em, op.T_em);
+        let tune = LeakTuning {
+            window: p.leak_window,
+            ridge: p.leak_ridge,
+            threshold: p.leak_threshold,
+            hold: p.fdi_hold,
+            delta_max: p.leak_delta_max,
+            reset: p.leak_reset,
+        };
+        let rising = self.leak.update(op.p_im, op.W_c, wei, self.consts.k1, w_nom_act, gated, &tune, h);
+        self.replica.step(pe.pos, h);
+        if rising {
+            // The multiplicative estimate had absorbed the leak: it is explained now.
+            self.delta[0] = 0.0;
+            self.det.clear(0);
+        }
+        self.prev_egr_pos = pe.pos;
+        // Detection.
+        if adaptive {
+            self.det.update(self.delta, p.fdi_threshold, p.fdi_hold, gated, h);
+            if self.leak.flag {
+                self.det.clear(0);
+            }
+        }
+        self.started = true;
+
+        // Outputs.
+        let o = &mut self.out;
+        o.u_egr = pe.pos;
+        o.u_vgt = pv.pos;
+        o.lambda_O_ref = lam;
+        o.x_egr_ref = x;
+        o.W_c_ref = f.y[0];
+        o.p_em_ref = f.y[1];
+        o.p_im_ref = f.y[2];
+        o.W_c_ref_raw = raw.W_c;
+        o.p_em_ref_raw = raw.p_em;
+        o.S_1 = (op.W_c - f.y[0]) / f.y[0];
+        o.S_2 = (op.p_em - f.y[1]) / f.y[1];
+        o.s1 = s[0];
+        o.s2 = s[1];
+        o.W_egr_dem = u[0];
+        o.W_t_dem = u[1];
+        o.W_egr_cmd = w_nom[0];
+        o.W_t_cmd = w_nom[1];
+        o.Delta_hat_egr = if adaptive { self.delta[0] } else { 0.0 };
+        o.Delta_hat_vgt = if adaptive { self.delta[1] } else { 0.0 };
+        o.leak_hat_egr = self.leak.leak_hat;
+        o.W_egr_meas = self.leak.w_egr_meas;
+        o.W_egr_nom_act = w_nom_act;
+        o.leak_delta_ls = self.leak.delta_ls;
+        o.fault_egr = self.det.flag[0];
+        o.fault_vgt = self.det.flag[1];
+        o.fault_egr_type = self.det.kind[0] as i32;
+        o.fault_vgt_type = self.det.kind[1] as i32;
+        o.fault_leak = self.leak.flag;
+        o.sat_egr = sat[0] != 0;
+        o.sat_vgt = sat[1] != 0;
+        o.fdi_gated = gated;
+        o.z1 = self.z[0];
+        o.z2 = self.z[1];
+        o.v1 = v[0];
+        o.v2 = v[1];
+        o.eta_cmt = red.eta_cmt;
+        o.eta_cmt_ref = raw.eta_cmt;
+        o.a = red.a;
+        o.b = red.b;
+        o.k1_1 = k1v[0];
+        o.k1_2 = k1v[1];
+        o.samples += 1;
+        let _ = Discretisation::Euler;
+        &self.out
+    }
+}

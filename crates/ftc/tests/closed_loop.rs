@@ -1,0 +1,110 @@
+//! Closed-loop acceptance on the full airpath plant (spec `controller.md` §7, Ts = 10 ms, the
+//! drive profile and scenarios of §4), with the default (recommended) design: CESTA_L2 with a
+//! boundary layer, and ISM_ADAPTIVE. Each 180 s run takes ≈ 0.2 s in release.
+
+use ftc::sim::{Metrics, metrics, run, scenarios};
+use ftc::{Algorithm, Params};
+
+fn go(alg: Algorithm, scen: &str) -> Metrics {
+    let sc = scenarios().into_iter().find(|s| s.name == scen).unwrap();
+    let p = Params { algorithm: alg, ..Params::default() };
+    let tr = run(&p, &sc, 180.0).unwrap();
+    metrics(&tr, &sc, p.sample_period)
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "closed-loop runs: cargo test -p ftc --release")]
+fn f0_no_fault() {
+    for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
+        let m = go(alg, "F0");
+        eprintln!("{alg:?} F0 {m:?}");
+        assert!(m.s1_rms <= 1.5 && m.s1_max <= 15.0, "{alg:?} S1 {} / {}", m.s1_rms, m.s1_max);
+        assert!(m.s2_rms <= 1.0 && m.s2_max <= 6.0, "{alg:?} S2 {} / {}", m.s2_rms, m.s2_max);
+        assert!(m.s1_ss <= 0.6 && m.s2_ss <= 0.6, "{alg:?} ss {} / {}", m.s1_ss, m.s2_ss);
+        assert!(m.lambda_rms <= 0.03 && m.x_rms <= 1.0);
+        assert!(m.tv[0] <= 25.0 && m.tv[1] <= 5.0, "{alg:?} TV {:?}", m.tv);
+        assert!(m.hf[0] <= 0.7 && m.hf[1] <= 0.15, "{alg:?} HF {:?}", m.hf);
+        assert_eq!(m.false_alarm, [0.0, 0.0, 0.0], "{alg:?} false alarms");
+        assert!(m.delta_absmax[0] <= 0.04 && m.delta_absmax[1] <= 0.04, "{alg:?} |Δ̂| {:?}", m.delta_absmax);
+    }
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "closed-loop runs: cargo test -p ftc --release")]
+fn f1_f3_estimated_within_20_percent_and_detected() {
+    for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
+        for (scen, d) in [("F1", 0.10), ("F3", 0.15)] {
+            let m = go(alg, scen);
+            assert!(m.s1_rms <= 2.0 && m.s2_rms <= 1.5, "{alg:?} {scen}: {m:?}");
+            assert!((m.delta_mean[0] - d).abs() <= 0.2 * d, "{alg:?} {scen}: Δ̂ {}", m.delta_mean[0]);
+            assert!(m.delay[0] <= 3.0, "{alg:?} {scen}: delay {}", m.delay[0]);
+            assert_eq!(m.false_alarm, [0.0, 0.0, 0.0], "{alg:?} {scen}");
+        }
+    }
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "closed-loop runs: cargo test -p ftc --release")]
+fn f2_vgt_estimated_and_no_deadlock() {
+    for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
+        let m = go(alg, "F2");
+        assert!(m.s1_rms <= 2.5 && m.s2_rms <= 2.5, "{alg:?} F2: {m:?}");
+        assert!((m.delta_mean[1] - 0.10).abs() <= 0.02, "{alg:?} F2 Δ̂_vgt {}", m.delta_mean[1]);
+        assert!((m.delta_mean[0] + 0.20).abs() <= 0.04, "{alg:?} F2 Δ̂_egr {}", m.delta_mean[0]);
+        assert!(m.delay[1] <= 5.0);
+        assert!(m.sat[0] < 30.0 && m.sat[1] < 10.0, "{alg:?} saturation {:?}", m.sat);
+    }
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "closed-loop runs: cargo test -p ftc --release")]
+fn f4_leak_is_flagged_as_a_leak() {
+    for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE, Algorithm::STA] {
+        let m = go(alg, "F4");
+        assert!(m.s2_rms <= 5.0, "{alg:?} F4 S2 {}", m.s2_rms);
+        assert!(m.lambda_min >= 1.2, "{alg:?} F4 λ min {}", m.lambda_min);
+        assert!(m.delay[2] <= 5.0, "{alg:?}: leak delay {}", m.delay[2]);
+        assert_eq!(m.false_alarm, [0.0, 0.0, 0.0], "{alg:?}: EGR/VGT flags under the leak");
+    }
+    // The estimate, the flag and the multiplicative estimate after the onset.
+    let sc = scenarios().into_iter().find(|s| s.name == "F4").unwrap();
+    for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
+        let tr = run(&Params { algorithm: alg, ..Params::default() }, &sc, 180.0).unwrap();
+        let after: Vec<_> = tr.iter().filter(|s| s.t > 25.0).collect();
+        let flagged = after.iter().filter(|s| s.flags[2]).count() as f64 / after.len() as f64;
+        assert!(flagged > 0.9, "{alg:?}: flagged {flagged}");
+        let l: Vec<f64> = tr.iter().filter(|s| s.t > 30.0).map(|s| s.leak).collect();
+        let mean = l.iter().sum::<f64>() / l.len() as f64;
+        assert!((mean - 0.065).abs() <= 0.2 * 0.065, "{alg:?}: leak estimate {mean}");
+        let dmax = after.iter().fold(0.0f64, |a, s| a.max(s.delta[0].abs()));
+        assert!(dmax < 0.5, "{alg:?}: |Δ̂_egr| {dmax} under the leak");
+    }
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "closed-loop runs: cargo test -p ftc --release")]
+fn adaptive_designs_chatter_no_more_than_sta() {
+    let tv = |alg| go(alg, "F1").tv[0];
+    let sta = tv(Algorithm::STA);
+    for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
+        assert!(tv(alg) <= sta, "{alg:?}: TV {} > STA {sta}", tv(alg));
+    }
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "closed-loop runs: cargo test -p ftc --release")]
+fn every_algorithm_runs_every_scenario() {
+    for alg in Algorithm::ALL {
+        for sc in scenarios() {
+            let p = Params { algorithm: alg, ..Params::default() };
+            let tr = run(&p, &sc, 180.0).unwrap_or_else(|e| panic!("{alg:?} {}: {e}", sc.name));
+            let m = metrics(&tr, &sc, p.sample_period);
+            // No wind-up / dead-lock: the actuators are not saturated most of the time and the
+            // last segment is tracked again.
+            assert!(m.sat[0] < 45.0 && m.sat[1] < 20.0, "{alg:?} {}: saturation {:?}", sc.name, m.sat);
+            let tail: Vec<f64> = tr.iter().filter(|s| s.t >= 170.0).map(|s| s.S2.abs()).collect();
+            let worst = tail.iter().cloned().fold(0.0, f64::max);
+            assert!(worst < 0.05, "{alg:?} {}: |S2| {worst} at the end", sc.name);
+        }
+    }
+}

@@ -1,0 +1,442 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{3bea77cb-0040-22f3-4572-08bdc3cdb2f5}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="%">
+      <BaseUnit factor="0.01"/>
+    </Unit>
+    <Unit name="1/s">
+      <BaseUnit s="-1"/>
+    </Unit>
+    <Unit name="K">
+      <BaseUnit K="1"/>
+    </Unit>
+    <Unit name="Pa">
+      <BaseUnit kg="1" m="-1" s="-2"/>
+    </Unit>
+    <Unit name="kg/s">
+      <BaseUnit kg="1" s="-1"/>
+    </Unit>
+    <Unit name="mg/cycle"/>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+    </Unit>
+    <Unit name="rpm">
+      <BaseUnit s="-1" rad="1" factor="0.10471975511965977"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="Algorithm">
+      <Enumeration>
+        <Item name="STA" value="1" description="Super-twisting algorithm (thesis 5.1-5.2, spec controller.md section 4)"/>
+        <Item name="VGSTA" value="2" description="Variable-gain STA (thesis 5.15-5.24)"/>
+        <Item name="CESTA" value="3" description="Certainty-equivalence STA with the sign-integral adaptation law (thesis 6.13, MIMO normalised form)"/>
+        <Item name="CESTA_L2" value="4" description="CESTA with the Lyapunov-2 adaptation law (thesis 6.3.1.2, spec CESTA_ALT)"/>
+        <Item name="ISM" value="5" description="Integral sliding mode (spec section 1 ISM formulation)"/>
+        <Item name="ISM_ADAPTIVE" value="6" description="ISM with the adaptive part (thesis 6.44-6.47, spec ISMA)"/>
+        <Item name="PI" value="7" description="Decoupled PI baseline on the same W_c / p_em outputs"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="Discretisation">
+      <Enumeration>
+        <Item name="EULER" value="1" description="Explicit Euler with sign(s)"/>
+        <Item name="BOUNDARY_LAYER" value="2" description="sign(s) replaced by sat(s/eps_bl)"/>
+        <Item name="IMPLICIT" value="3" description="Implicit (Brogliato-Polyakov-Efimov) discretisation of the STA"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="SetpointSource">
+      <Enumeration>
+        <Item name="MAP" value="1" description="lambda_O / x_egr set-points from the generated map (spec section 3)"/>
+        <Item name="INPUTS" value="2" description="lambda_O / x_egr set-points from the inputs lambda_O_ref_in, x_egr_ref_in"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Life-cycle events and informational messages"/>
+    <Category name="logStatusWarning" description="Messages of calls that returned fmi2Warning"/>
+    <Category name="logStatusDiscard" description="Messages of calls that returned fmi2Discard"/>
+    <Category name="logStatusError" description="Messages of calls that returned fmi2Error (always logged)"/>
+    <Category name="logStatusFatal" description="Messages of calls that returned fmi2Fatal (always logged)"/>
+    <Category name="logAll" description="All of the above"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="10" stepSize="0.01"/>
+  <ModelVariables>
+    <ScalarVariable name="n_e" valueReference="100" description="Engine speed (exogenous); clamped to [500, 2000] rpm inside" causality="input" variability="continuous">
+      <Real unit="rpm" start="1500"/>
+    </ScalarVariable>
+    <ScalarVariable name="u_delta" valueReference="101" description="Injected fuel per cycle and cylinder (exogenous); clamped to [1, 250] inside" causality="input" variability="continuous">
+      <Real unit="mg/cycle" start="120"/>
+    </ScalarVariable>
+    <ScalarVariable name="p_im" valueReference="102" description="Measured intake manifold pressure (clamped &gt;= 1.005 p_amb inside, spec section 8.10)" causality="input" variability="continuous">
+      <Real unit="Pa" start="160000"/>
+    </ScalarVariable>
+    <ScalarVariable name="p_em" valueReference="103" description="Measured exhaust manifold pressure (clamped &gt;= 1.001 p_amb inside)" causality="input" variability="continuous">
+      <Real unit="Pa" start="190000"/>
+    </ScalarVariable>
+    <ScalarVariable name="W_c" valueReference="104" description="Measured compressor mass flow" causality="input" variability="continuous">
+      <Real unit="kg/s" start="0.25"/>
+    </ScalarVariable>
+    <ScalarVariable name="omega_t" valueReference="105" description="Turbocharger speed (for the eta_tm gain scheduling)" causality="input" variability="continuous">
+      <Real unit="rad/s" start="8000"/>
+    </ScalarVariable>
+    <ScalarVariable name="T_em" valueReference="106" description="Exhaust manifold temperature (for k2, b and the inversions)" causality="input" variability="continuous">
+      <Real unit="K" start="750"/>
+    </ScalarVariable>
+    <ScalarVariable name="lambda_O_ref_in" valueReference="107" description="Oxygen/fuel ratio set-point, used when setpoint_source = INPUTS (clamped to [1, 20])" causality="input" variability="continuous">
+      <Real start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="x_egr_ref_in" valueReference="108" description="EGR fraction set-point, used when setpoint_source = INPUTS (clamped to [0, 0.6])" causality="input" variability="continuous">
+      <Real start="0.25"/>
+    </ScalarVariable>
+    <ScalarVariable name="u_egr" valueReference="200" description="EGR valve command (0 closed), within [u_egr_min, u_egr_max]" causality="output" variability="continuous">
+      <Real unit="%"/>
+    </ScalarVariable>
+    <ScalarVariable name="u_vgt" valueReference="201" description="VGT command (0 closed), within [u_vgt_min, u_vgt_max]" causality="output" variability="continuous">
+      <Real unit="%"/>
+    </ScalarVariable>
+    <ScalarVariable name="lambda_O_ref" valueReference="202" description="lambda_O set-point in use" causality="output" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="x_egr_ref" valueReference="203" description="x_egr set-point in use" causality="output" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="W_c_ref" valueReference="204" description="Prefiltered compressor flow set-point W_c^d (spec section 1 set-point transform)" causality="output" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="p_im_ref" valueReference="205" description="Prefiltered intake pressure set-point p_im^d (Newton on eta_vol)" causality="output" variability="continuous">
+      <Real unit="Pa"/>
+    </ScalarVariable>
+    <ScalarVariable name="p_em_ref" valueReference="206" description="Prefiltered exhaust pressure set-point p_em^d (eta_cmt and T_em at the set-point)" causality="output" variability="continuous">
+      <Real unit="Pa"/>
+    </ScalarVariable>
+    <ScalarVariable name="S_1" valueReference="207" description="Relative W_c tracking error (W_c - W_c_ref)/W_c_ref" causality="output" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="S_2" valueReference="208" description="Relative p_em tracking error (p_em - p_em_ref)/p_em_ref" causality="output" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="W_egr_dem" valueReference="209" description="Demanded (actual) EGR flow after reallocation" causality="output" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="W_t_dem" valueReference="210" description="Demanded (actual) turbine flow after reallocation" causality="output" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="Delta_hat_egr" valueReference="211" description="EGR flow fault estimate (W_act = (1 + Delta) W_nom); 0 for non-adaptive algorithms" causality="output" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="Delta_hat_vgt" valueReference="212" description="VGT flow fault estimate; 0 for non-adaptive algorithms" causality="output" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="leak_hat_egr" valueReference="213" description="Additive EGR leak estimate (regression of the intake-balance EGR flow excess on the nominal valve flow and a constant)" causality="output" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="fault_egr" valueReference="214" description="EGR flow fault detected (|Delta_hat_egr| &gt; threshold for the hold time, not gated)" causality="output" variability="discrete">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="fault_vgt" valueReference="215" description="VGT flow fault detected" causality="output" variability="discrete">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="fault_leak" valueReference="216" description="Additive EGR leak detected (leak_hat_egr &gt; leak_threshold for the hold time)" causality="output" variability="discrete">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="sat_egr" valueReference="217" description="EGR command saturated (demand outside [u_egr_min, u_egr_max])" causality="output" variability="discrete">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="sat_vgt" valueReference="218" description="VGT command saturated" causality="output" variability="discrete">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="algorithm" valueReference="300" description="Control algorithm" causality="parameter" variability="fixed">
+      <Enumeration declaredType="Algorithm" start="4"/>
+    </ScalarVariable>
+    <ScalarVariable name="sample_period" valueReference="301" description="Controller sample period Ts (own sample clock t_k = t0 + k Ts), in (0, 0.1]" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="discretisation" valueReference="302" description="Discretisation of the sliding-mode terms (spec section 6)" causality="parameter" variability="fixed">
+      <Enumeration declaredType="Discretisation" start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="setpoint_source" valueReference="303" description="Source of the lambda_O / x_egr set-points" causality="parameter" variability="fixed">
+      <Enumeration declaredType="SetpointSource" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="eps_bl" valueReference="304" description="Boundary-layer width eps in normalised units (sign(s) -&gt; sat(s/eps))" causality="parameter" variability="fixed">
+      <Real start="0.02"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau" valueReference="305" description="Reduced-model turbo time constant tau (spec section 2: constant 0.08 s)" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.08"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau_f" valueReference="306" description="Set-point prefilter time constant (derivative fed forward)" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.3"/>
+    </ScalarVariable>
+    <ScalarVariable name="w_scale" valueReference="307" description="Normalisation of s1 = (W_c - W_c_ref)/w_scale" causality="parameter" variability="fixed">
+      <Real unit="kg/s" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="p_scale" valueReference="308" description="Normalisation of s2 = (p_em - p_em_ref)/p_scale" causality="parameter" variability="fixed">
+      <Real unit="Pa" start="100000"/>
+    </ScalarVariable>
+    <ScalarVariable name="sta_k1[1]" valueReference="309" description="STA/CESTA gain k1 of the W_c channel (normalised)" causality="parameter" variability="fixed">
+      <Real start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="sta_k1[2]" valueReference="310" description="STA/CESTA gain k1 of the p_em channel" causality="parameter" variability="fixed">
+      <Real start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="sta_k2[1]" valueReference="311" description="STA/CESTA gain k2 of the W_c channel" causality="parameter" variability="fixed">
+      <Real start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="sta_k2[2]" valueReference="312" description="STA/CESTA gain k2 of the p_em channel" causality="parameter" variability="fixed">
+      <Real start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="vg_eps" valueReference="313" description="VGSTA epsilon (thesis 5.23)" causality="parameter" variability="fixed">
+      <Real start="0.3"/>
+    </ScalarVariable>
+    <ScalarVariable name="vg_beta" valueReference="314" description="VGSTA beta (thesis 5.23)" causality="parameter" variability="fixed">
+      <Real start="0.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="vg_delta" valueReference="315" description="VGSTA delta (thesis 5.23)" causality="parameter" variability="fixed">
+      <Real start="1.4"/>
+    </ScalarVariable>
+    <ScalarVariable name="vg_k3" valueReference="316" description="VGSTA linear gain k3 (thesis 5.16)" causality="parameter" variability="fixed">
+      <Real start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="vg_delta_bar[1]" valueReference="317" description="VGSTA EGR fault bound in rho2" causality="parameter" variability="fixed">
+      <Real start="0.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="vg_delta_bar[2]" valueReference="318" description="VGSTA VGT fault bound in rho2" causality="parameter" variability="fixed">
+      <Real start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="vg_k1_max" valueReference="319" description="Cap of the VGSTA gain k1" causality="parameter" variability="fixed">
+      <Real start="10"/>
+    </ScalarVariable>
+    <ScalarVariable name="ism_lambda" valueReference="320" description="ISM Lambda" causality="parameter" variability="fixed">
+      <Real unit="1/s" start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="ism_m" valueReference="321" description="ISM M" causality="parameter" variability="fixed">
+      <Real start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="ism_sigma" valueReference="322" description="ISM sigma (leakage of the integral)" causality="parameter" variability="fixed">
+      <Real unit="1/s" start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="pi_kp[1]" valueReference="323" description="PI proportional gain, W_c channel" causality="parameter" variability="fixed">
+      <Real unit="1/s" start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="pi_kp[2]" valueReference="324" description="PI proportional gain, p_em channel" causality="parameter" variability="fixed">
+      <Real unit="1/s" start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="pi_ki[1]" valueReference="325" description="PI integral gain, W_c channel [1/s2]" causality="parameter" variability="fixed">
+      <Real start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="pi_ki[2]" valueReference="326" description="PI integral gain, p_em channel [1/s2]" causality="parameter" variability="fixed">
+      <Real start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="gamma[1]" valueReference="327" description="Adaptation gain of Delta_hat_egr (normalised law)" causality="parameter" variability="fixed">
+      <Real unit="1/s" start="0.7"/>
+    </ScalarVariable>
+    <ScalarVariable name="gamma[2]" valueReference="328" description="Adaptation gain of Delta_hat_vgt" causality="parameter" variability="fixed">
+      <Real unit="1/s" start="0.7"/>
+    </ScalarVariable>
+    <ScalarVariable name="phi0" valueReference="329" description="Regressor normalisation phi0" causality="parameter" variability="fixed">
+      <Real start="10"/>
+    </ScalarVariable>
+    <ScalarVariable name="delta_min" valueReference="330" description="Projection lower bound of Delta_hat" causality="parameter" variability="fixed">
+      <Real start="-0.8"/>
+    </ScalarVariable>
+    <ScalarVariable name="delta_max" valueReference="331" description="Projection upper bound of Delta_hat" causality="parameter" variability="fixed">
+      <Real start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="fdi_threshold[1]" valueReference="332" description="Detection threshold on |Delta_hat_egr|" causality="parameter" variability="fixed">
+      <Real start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="fdi_threshold[2]" valueReference="333" description="Detection threshold on |Delta_hat_vgt|" causality="parameter" variability="fixed">
+      <Real start="0.08"/>
+    </ScalarVariable>
+    <ScalarVariable name="fdi_hold" valueReference="334" description="Detection hold time" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="fdi_gate" valueReference="335" description="Detection gated for this long after a set-point step" causality="parameter" variability="fixed">
+      <Real unit="s" start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="leak_threshold" valueReference="336" description="Leak detection threshold on leak_hat_egr" causality="parameter" variability="fixed">
+      <Real unit="kg/s" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="leak_window" valueReference="337" description="Forgetting window of the leak regression (excess EGR flow from the intake balance on nominal valve flow and a constant)" causality="parameter" variability="fixed">
+      <Real unit="s" start="10"/>
+    </ScalarVariable>
+    <ScalarVariable name="leak_ridge" valueReference="338" description="Ridge weight of the additive leak in the regression (prefers the multiplicative explanation when the data cannot tell them apart)" causality="parameter" variability="fixed">
+      <Real start="100"/>
+    </ScalarVariable>
+    <ScalarVariable name="u_egr_min" valueReference="340" description="Lower EGR command limit" causality="parameter" variability="fixed">
+      <Real unit="%" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="u_egr_max" valueReference="341" description="Upper EGR command limit (f_egr is flat above 80.06 %)" causality="parameter" variability="fixed">
+      <Real unit="%" start="80"/>
+    </ScalarVariable>
+    <ScalarVariable name="u_vgt_min" valueReference="342" description="Lower VGT command limit" causality="parameter" variability="fixed">
+      <Real unit="%" start="20"/>
+    </ScalarVariable>
+    <ScalarVariable name="u_vgt_max" valueReference="343" description="Upper VGT command limit" causality="parameter" variability="fixed">
+      <Real unit="%" start="100"/>
+    </ScalarVariable>
+    <ScalarVariable name="u_egr_start" valueReference="344" description="Bumpless start EGR position (output before the first sample; the integrators start so that the first command equals it)" causality="parameter" variability="fixed">
+      <Real unit="%" start="40"/>
+    </ScalarVariable>
+    <ScalarVariable name="u_vgt_start" valueReference="345" description="Bumpless start VGT position" causality="parameter" variability="fixed">
+      <Real unit="%" start="25"/>
+    </ScalarVariable>
+    <ScalarVariable name="pem_bracket_min" valueReference="346" description="Lower clamp of the bracket in the p_em^d formula (spec section 1)" causality="parameter" variability="fixed">
+      <Real start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="step_n_e" valueReference="347" description="A change of n_e above this in one sample counts as a set-point step (FDI gating)" causality="parameter" variability="fixed">
+      <Real unit="rpm" start="5"/>
+    </ScalarVariable>
+    <ScalarVariable name="step_u_delta" valueReference="348" description="A change of u_delta above this in one sample counts as a set-point step" causality="parameter" variability="fixed">
+      <Real unit="mg/cycle" start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="step_rel" valueReference="349" description="A relative change of the raw W_c^d or p_em^d above this in one sample counts as a set-point step" causality="parameter" variability="fixed">
+      <Real start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau_op" valueReference="350" description="Time constant of the n_e / u_delta filter of the reduced-model drift (0 = off)" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="sat_hyst" valueReference="351" description="Saturation hysteresis: a saturated actuator leaves the reallocated mode when its demand is this far inside its range" causality="parameter" variability="fixed">
+      <Real unit="%" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="rate_egr" valueReference="352" description="Slew-rate limit of the EGR command [%/s] (0 = off)" causality="parameter" variability="fixed">
+      <Real start="200"/>
+    </ScalarVariable>
+    <ScalarVariable name="rate_vgt" valueReference="353" description="Slew-rate limit of the VGT command [%/s] (0 = off)" causality="parameter" variability="fixed">
+      <Real start="100"/>
+    </ScalarVariable>
+    <ScalarVariable name="freeze_all" valueReference="354" description="Freeze both fault estimates while either actuator is saturated" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="cesta_k1[1]" valueReference="355" description="STA gain k1 of CESTA / CESTA_L2, W_c channel" causality="parameter" variability="fixed">
+      <Real start="2.8"/>
+    </ScalarVariable>
+    <ScalarVariable name="cesta_k1[2]" valueReference="356" description="STA gain k1 of CESTA / CESTA_L2, p_em channel" causality="parameter" variability="fixed">
+      <Real start="2.8"/>
+    </ScalarVariable>
+    <ScalarVariable name="cesta_k2[1]" valueReference="357" description="STA gain k2 of CESTA / CESTA_L2 (and K2 of the 6.13 law), W_c channel" causality="parameter" variability="fixed">
+      <Real start="2.8"/>
+    </ScalarVariable>
+    <ScalarVariable name="cesta_k2[2]" valueReference="358" description="STA gain k2 of CESTA / CESTA_L2, p_em channel" causality="parameter" variability="fixed">
+      <Real start="2.8"/>
+    </ScalarVariable>
+    <ScalarVariable name="isma_m" valueReference="359" description="M of ISM_ADAPTIVE" causality="parameter" variability="fixed">
+      <Real start="2.75"/>
+    </ScalarVariable>
+    <ScalarVariable name="leak_delta_max" valueReference="360" description="The leak hypothesis needs the regression's multiplicative part |Delta_ls| &lt;= this" causality="parameter" variability="fixed">
+      <Real start="0.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="leak_reset" valueReference="361" description="Prediction error of the leak regression that restarts it (fault onset)" causality="parameter" variability="fixed">
+      <Real unit="kg/s" start="0.008"/>
+    </ScalarVariable>
+    <ScalarVariable name="s1" valueReference="600" description="Normalised sliding variable s1" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="s2" valueReference="601" description="Normalised sliding variable s2" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="z1" valueReference="602" description="Integrator state of row 1 (STA z, ISM z_I or PI)" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="z2" valueReference="603" description="Integrator state of row 2" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="v1" valueReference="604" description="Desired ds1/dt (normalised)" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="v2" valueReference="605" description="Desired ds2/dt (normalised)" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="eta_cmt" valueReference="606" description="Scheduled eta_c eta_tm on the measured signals" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="eta_cmt_ref" valueReference="607" description="eta_c eta_tm at the set-point" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="a" valueReference="608" description="Reduced-model a (thesis 5.11)" causality="local" variability="continuous">
+      <Real unit="1/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="b" valueReference="609" description="Reduced-model b (corrected, spec section 1)" causality="local" variability="continuous">
+      <Real unit="1/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="k1_1" valueReference="610" description="k1 gain of row 1 in use (VGSTA variable gain)" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="k1_2" valueReference="611" description="k1 gain of row 2 in use" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="W_c_ref_raw" valueReference="612" description="Unfiltered W_c^d" causality="local" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="p_em_ref_raw" valueReference="613" description="Unfiltered p_em^d" causality="local" variability="continuous">
+      <Real unit="Pa"/>
+    </ScalarVariable>
+    <ScalarVariable name="W_egr_cmd" valueReference="614" description="Nominal EGR valve flow of the command" causality="local" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="W_t_cmd" valueReference="615" description="Nominal turbine flow of the command" causality="local" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="W_egr_meas" valueReference="616" description="EGR flow from the intake-manifold balance (filtered)" causality="local" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="fault_egr_type" valueReference="617" description="EGR fault type: +1 over-flow, -1 under-flow, 0 none" causality="local" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="fault_vgt_type" valueReference="618" description="VGT fault type: +1 over-flow, -1 under-flow, 0 none" causality="local" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="fdi_gated" valueReference="619" description="Detection gated (within fdi_gate after a set-point step)" causality="local" variability="discrete">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="samples" valueReference="620" description="Number of controller samples taken" causality="local" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
