@@ -30,4 +30,7 @@ pub mod sta;
 pub mod steady;
 
 pub use controller::{Controller, Measurements, Output};
+
+/// The crate README (structure and sources), also used for the FMU documentation.
+pub const README: &str = include_str!("../README.md");
 pub use params::{Algorithm, Discretisation, Params, SetpointSource};

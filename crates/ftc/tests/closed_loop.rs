@@ -13,7 +13,6 @@ fn go(alg: Algorithm, scen: &str) -> Metrics {
 }
 
 #[test]
-#[cfg_attr(debug_assertions, ignore = "closed-loop runs: cargo test -p ftc --release")]
 fn f0_no_fault() {
     for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
         let m = go(alg, "F0");
@@ -30,7 +29,6 @@ fn f0_no_fault() {
 }
 
 #[test]
-#[cfg_attr(debug_assertions, ignore = "closed-loop runs: cargo test -p ftc --release")]
 fn f1_f3_estimated_within_20_percent_and_detected() {
     for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
         for (scen, d) in [("F1", 0.10), ("F3", 0.15)] {
@@ -44,7 +42,6 @@ fn f1_f3_estimated_within_20_percent_and_detected() {
 }
 
 #[test]
-#[cfg_attr(debug_assertions, ignore = "closed-loop runs: cargo test -p ftc --release")]
 fn f2_vgt_estimated_and_no_deadlock() {
     for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
         let m = go(alg, "F2");
@@ -57,7 +54,6 @@ fn f2_vgt_estimated_and_no_deadlock() {
 }
 
 #[test]
-#[cfg_attr(debug_assertions, ignore = "closed-loop runs: cargo test -p ftc --release")]
 fn f4_leak_is_flagged_as_a_leak() {
     for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE, Algorithm::STA] {
         let m = go(alg, "F4");
@@ -82,7 +78,6 @@ fn f4_leak_is_flagged_as_a_leak() {
 }
 
 #[test]
-#[cfg_attr(debug_assertions, ignore = "closed-loop runs: cargo test -p ftc --release")]
 fn adaptive_designs_chatter_no_more_than_sta() {
     let tv = |alg| go(alg, "F1").tv[0];
     let sta = tv(Algorithm::STA);
@@ -92,7 +87,6 @@ fn adaptive_designs_chatter_no_more_than_sta() {
 }
 
 #[test]
-#[cfg_attr(debug_assertions, ignore = "closed-loop runs: cargo test -p ftc --release")]
 fn every_algorithm_runs_every_scenario() {
     for alg in Algorithm::ALL {
         for sc in scenarios() {

@@ -36,7 +36,7 @@ const FMUS: &[Fmu] = &[
         package: "ftc-fmu",
         lib_file: "libftc_fmu.so",
         xml: fmi2::model_description::<ftc::fmu::AirPathFTC>,
-        doc: || fmi2::documentation_html::<ftc::fmu::AirPathFTC>(FTC_INTRO),
+        doc: || fmi2::documentation_html::<ftc::fmu::AirPathFTC>(ftc::README),
     },
 ];
 
@@ -138,5 +138,3 @@ fn main() -> ExitCode {
     }
 }
 
-/// Introductory text of the AirPathFTC documentation.
-const FTC_INTRO: &str = "Sliding-mode fault detection and fault tolerant control of the EGR/VGT diesel air path (spec controller.md; thesis Ch. 4.5-4.6, 5, 6).";
