@@ -173,3 +173,16 @@ def test_f4_leak_is_flagged_as_a_leak(closed_loop_runs, alg):
 @pytest.mark.parametrize("alg", RECOMMENDED)
 def test_chattering_no_higher_than_sta(closed_loop_runs, alg):
     assert closed_loop_runs[alg, "F1"][1]["TV_u_egr"] <= closed_loop_runs["STA", "F1"][1]["TV_u_egr"]
+
+
+def test_out_of_range_inputs_are_clamped_with_a_warning_and_nan_rejected(ctrl_fmu):
+    with _ctrl(ctrl_fmu) as f:
+        f.set(p_im=0.0, T_em=0.0)  # what a Jacobi master feeds before its first exchange
+        assert sum(1 for m in f.messages if m[0] == "Warning" and "p_im" in m[2]) == 1
+        f.step(0.01)
+        assert np.isfinite(f.get("u_egr")) and 0.0 <= f.get("u_egr") <= 100.0
+        f.set(p_im=0.0)
+        assert sum(1 for m in f.messages if m[0] == "Warning" and "p_im" in m[2]) == 1, "warned once"
+        with pytest.raises(FmiError):
+            f.set(W_c=float("nan"))
+        assert any(m[0] == "Error" and "W_c" in m[2] for m in f.messages)

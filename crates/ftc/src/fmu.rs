@@ -32,13 +32,15 @@ pub struct AirPathFTC {
     k: u64,
     /// Whether the controller was rebuilt for the current parameters.
     built: bool,
+    /// Inputs already warned about for an out-of-range value (bit i = input vr 100 + i).
+    warned: u16,
 }
 
 impl AirPathFTC {
     fn new() -> Result<Self, String> {
         let params = Params::default();
         let ctl = Controller::new(params.clone(), airpath::Params::default())?;
-        Ok(AirPathFTC { params, ctl, y: Measurements::default(), t0: 0.0, k: 0, built: true })
+        Ok(AirPathFTC { params, ctl, y: Measurements::default(), t0: 0.0, k: 0, built: true, warned: 0 })
     }
 
     fn out(&self) -> &Output {
@@ -66,13 +68,31 @@ impl AirPathFTC {
         Ok(())
     }
 
-    /// Sets one input after a range check (finiteness is checked by the plumbing).
-    fn set_input(&mut self, name: &str, v: f64, lo: f64, hi: f64, f: impl FnOnce(&mut Measurements, f64)) -> SetResult {
-        if !(v >= lo && v <= hi) {
-            return Err(format!("input {name} = {v} is outside its admissible range [{lo}, {hi}]"));
+    /// Sets one input (finiteness is checked by the plumbing). A finite value outside the
+    /// admissible range — e.g. the 0.0 a Jacobi master feeds before its first exchange — is
+    /// clamped to the range with a warning, the first time for each input.
+    fn set_input(
+        &mut self,
+        idx: u32,
+        name: &str,
+        v: f64,
+        lo: f64,
+        hi: f64,
+        f: impl FnOnce(&mut Measurements, f64),
+    ) -> SetResult {
+        if v >= lo && v <= hi {
+            f(&mut self.y, v);
+            return Ok(None);
         }
-        f(&mut self.y, v);
-        Ok(None)
+        f(&mut self.y, v.clamp(lo, hi));
+        let bit = 1u16 << idx;
+        if self.warned & bit != 0 {
+            return Ok(None);
+        }
+        self.warned |= bit;
+        Ok(Some(format!(
+            "input {name} = {v} is outside its admissible range [{lo}, {hi}] and is clamped to it; warned once"
+        )))
     }
 }
 
@@ -89,7 +109,7 @@ macro_rules! input {
                 min: None,
                 max: None,
                 get: |m: &AirPathFTC| m.y.$field,
-                set: Some(|m: &mut AirPathFTC, v| m.set_input($name, v, $lo, $hi, |y, v| y.$field = v)),
+                set: Some(|m: &mut AirPathFTC, v| m.set_input($vr - 100, $name, v, $lo, $hi, |y, v| y.$field = v)),
             },
         }
     };
@@ -682,17 +702,18 @@ mod tests {
         // One big step covering several samples: t = 0.1 .. 0.2 holds t_k = 0.10 .. 0.18.
         m.do_step(0.1, 0.1, &log).unwrap();
         assert_eq!(m.out().samples, 10);
-        // Setters reject out-of-range values by name.
-        assert!(
-            VARIABLES
-                .iter()
-                .find(|v| v.name == "p_im")
-                .map(|v| match v.kind {
-                    Kind::Real { set: Some(s), .. } => s(&mut m, -5.0).unwrap_err().contains("p_im"),
-                    _ => false,
-                })
-                .unwrap()
-        );
+        // Out-of-range inputs are clamped to their admissible range, with a warning once.
+        let set_p_im = VARIABLES
+            .iter()
+            .find(|v| v.name == "p_im")
+            .and_then(|v| match v.kind {
+                Kind::Real { set: Some(s), .. } => Some(s),
+                _ => None,
+            })
+            .unwrap();
+        assert!(set_p_im(&mut m, -5.0).unwrap().unwrap().contains("p_im"));
+        assert_eq!(m.y.p_im, 1.0);
+        assert_eq!(set_p_im(&mut m, -6.0).unwrap(), None, "warned once");
         assert!(m.set_param(|p| p.sta_k1[0] = -1.0).unwrap_err().contains("sta_k1"));
     }
 
