@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{3bea77cb-0040-22f3-4572-08bdc3cdb2f5}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{da748f10-2f37-661e-1449-0886e3a9184f}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -159,6 +159,15 @@
     </ScalarVariable>
     <ScalarVariable name="setpoint_source" valueReference="303" description="Source of the lambda_O / x_egr set-points" causality="parameter" variability="fixed">
       <Enumeration declaredType="SetpointSource" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="algorithm_code" valueReference="362" description="Integer mirror of algorithm (1 STA, 2 VGSTA, 3 CESTA, 4 CESTA_L2, 5 ISM, 6 ISM_ADAPTIVE, 7 PI) for importers without Enumeration support" causality="parameter" variability="fixed">
+      <Integer min="1" max="7" start="4"/>
+    </ScalarVariable>
+    <ScalarVariable name="discretisation_code" valueReference="363" description="Integer mirror of discretisation (1 EULER, 2 BOUNDARY_LAYER, 3 IMPLICIT) for importers without Enumeration support" causality="parameter" variability="fixed">
+      <Integer min="1" max="3" start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="setpoint_source_code" valueReference="364" description="Integer mirror of setpoint_source (1 MAP, 2 INPUTS) for importers without Enumeration support" causality="parameter" variability="fixed">
+      <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="eps_bl" valueReference="304" description="Boundary-layer width eps in normalised units (sign(s) -&gt; sat(s/eps))" causality="parameter" variability="fixed">
       <Real start="0.02"/>

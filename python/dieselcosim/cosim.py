@@ -59,10 +59,18 @@ def algorithm_value(ctrl: Fmu, name: str) -> int:
 
 
 def closed_loop(algorithm="CESTA_L2", scenario="F0", profile=DRIVE_PROFILE, dt=0.01, controller_params=None,
-                plant_params=None, plant_fmu=None, controller_fmu=None):
+                plant_params=None, plant_fmu=None, controller_fmu=None, ordering="gauss-seidel"):
     """Runs one closed-loop scenario; returns a dict of numpy arrays sampled every `dt`
     ('t', the plant signals PLANT_LOG, the controller outputs CTRL_OUT + CTRL_FLAGS, 'n_e',
-    'u_delta') plus 'segments' (segment start times), 'faults' and the settings."""
+    'u_delta') plus 'segments' (segment start times), 'faults' and the settings.
+
+    ordering: "gauss-seidel" (default: controller first, its u(t) acts on the plant over
+    [t, t + dt]) or "jacobi" (both FMUs step in parallel on the values exchanged at t, so the
+    plant gets the command of the previous sample, as libcosim's fixed-step algorithm and
+    fmpy.ssp do)."""
+    if ordering not in ("gauss-seidel", "jacobi"):
+        raise ValueError(f"ordering must be 'gauss-seidel' or 'jacobi', not {ordering!r}")
+    jacobi = ordering == "jacobi"
     faults, injected = SCENARIOS[scenario] if isinstance(scenario, str) else scenario
     plant_fmu = plant_fmu or FMU_DIR / "DieselAirPath.fmu"
     controller_fmu = controller_fmu or FMU_DIR / "AirPathFTC.fmu"
@@ -118,12 +126,18 @@ def closed_loop(algorithm="CESTA_L2", scenario="F0", profile=DRIVE_PROFILE, dt=0
             for j, i in enumerate(idx_to_ctrl):
                 c_in[2 + j] = p_out[i]
             set_c(cc_, c_in_vr, n_ci, c_in)
+            if jacobi:
+                p_in[0] = n_e_k[k]
+                p_in[1] = ud_k[k]
+                p_in[2] = c_out[0]
+                p_in[3] = c_out[1]
             step_c(cc_, t, dt, 1)
             get_c(cc_, c_out_vr, n_co, c_out)
-            p_in[0] = n_e_k[k]
-            p_in[1] = ud_k[k]
-            p_in[2] = c_out[0]
-            p_in[3] = c_out[1]
+            if not jacobi:
+                p_in[0] = n_e_k[k]
+                p_in[1] = ud_k[k]
+                p_in[2] = c_out[0]
+                p_in[3] = c_out[1]
             set_p(cp_, p_in_vr, 4, p_in)
             step_p(cp_, t, dt, 1)
             get_p(cp_, p_out_vr, n_po, p_out)
@@ -148,6 +162,7 @@ def closed_loop(algorithm="CESTA_L2", scenario="F0", profile=DRIVE_PROFILE, dt=0
     r["algorithm"] = algorithm
     r["scenario"] = scenario if isinstance(scenario, str) else "custom"
     r["dt"] = dt
+    r["ordering"] = ordering
     return r
 
 

@@ -363,6 +363,59 @@ pub static VARIABLES: &[Var<AirPathFTC>] = &[
             }),
         },
     },
+    // Integer mirrors of the three Enumerations, for importers that ignore Enumeration
+    // variables (the FMI Library used by libcosim/OSP: "FMI 2.0 Enumeration variable type not
+    // supported, variable ... will be ignored"). Same values, same field.
+    Var {
+        vr: 362,
+        name: "algorithm_code",
+        description: "Integer mirror of algorithm (1 STA, 2 VGSTA, 3 CESTA, 4 CESTA_L2, 5 ISM, 6 ISM_ADAPTIVE, 7 PI) for importers without Enumeration support",
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        kind: Kind::Integer {
+            min: Some(1),
+            max: Some(7),
+            get: |m: &AirPathFTC| Algorithm::ALL.iter().position(|a| *a == m.params.algorithm).unwrap_or(0) as i32 + 1,
+            set: Some(|m: &mut AirPathFTC, v| {
+                let i = enum_index(v, Algorithm::ALL.len(), "algorithm_code")?;
+                m.set_param(|p| p.algorithm = Algorithm::ALL[i])
+            }),
+        },
+    },
+    Var {
+        vr: 363,
+        name: "discretisation_code",
+        description: "Integer mirror of discretisation (1 EULER, 2 BOUNDARY_LAYER, 3 IMPLICIT) for importers without Enumeration support",
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        kind: Kind::Integer {
+            min: Some(1),
+            max: Some(3),
+            get: |m: &AirPathFTC| {
+                Discretisation::ALL.iter().position(|a| *a == m.params.discretisation).unwrap_or(0) as i32 + 1
+            },
+            set: Some(|m: &mut AirPathFTC, v| {
+                let i = enum_index(v, Discretisation::ALL.len(), "discretisation_code")?;
+                m.set_param(|p| p.discretisation = Discretisation::ALL[i])
+            }),
+        },
+    },
+    Var {
+        vr: 364,
+        name: "setpoint_source_code",
+        description: "Integer mirror of setpoint_source (1 MAP, 2 INPUTS) for importers without Enumeration support",
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        kind: Kind::Integer {
+            min: Some(1),
+            max: Some(2),
+            get: |m: &AirPathFTC| if m.params.setpoint_source == SetpointSource::Map { 1 } else { 2 },
+            set: Some(|m: &mut AirPathFTC, v| {
+                let i = enum_index(v, 2, "setpoint_source_code")?;
+                m.set_param(|p| p.setpoint_source = if i == 0 { SetpointSource::Map } else { SetpointSource::Inputs })
+            }),
+        },
+    },
     param!(304, "eps_bl", [eps_bl], None, "Boundary-layer width eps in normalised units (sign(s) -> sat(s/eps))"),
     param!(305, "tau", [tau], Some("s"), "Reduced-model turbo time constant tau (spec section 2: constant 0.08 s)"),
     param!(306, "tau_f", [tau_f], Some("s"), "Set-point prefilter time constant (derivative fed forward)"),
