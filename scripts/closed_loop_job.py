@@ -4,7 +4,8 @@ F0-F4 (spec controller.md §4) with DieselAirPath.fmu, under fmpy co-simulation 
 Writes <out>/closed_loop_metrics.md and .csv (the spec §5 metrics, algorithm x scenario),
 <out>/closed_loop_<scenario>.png (thesis-style figures: W_c and p_em against their set-points,
 u_egr and u_vgt, fault estimates against the injected faults) and
-<out>/closed_loop_<scenario>_<algorithm>.csv for the figure's algorithms.
+<out>/closed_loop_<scenario>_<algorithm>.csv for the figure's algorithms, and
+<out>/ClosedLoop_F1.ssp, an SSP package of the closed loop.
 """
 
 import argparse
@@ -16,6 +17,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from dieselcosim.cosim import ALGORITHMS, SCENARIOS, closed_loop, format_table, metrics
+from dieselcosim.ssp import write_ssp
 
 FIG_ALGS = ["STA", "CESTA_L2", "ISM_ADAPTIVE"]
 
@@ -103,7 +105,9 @@ def main():
         w.writerow(["algorithm", "scenario"] + keys)
         for alg, scen, m in rows:
             w.writerow([alg, scen] + [m.get(k, "") for k in keys])
+    ssp = write_ssp(out / "ClosedLoop_F1.ssp", "F1", stop_time=180.0)
     print(table)
+    print(f"wrote {ssp} (SSP 1.0 of the closed loop, scenario F1 at 1500 rpm / 120 mg: run it with fmpy.ssp or libcosim)")
     print(f"{len(rows)} closed-loop runs of 180 s in {wall:.1f} s wall "
           f"({wall / len(rows):.2f} s per run); wrote {out}/closed_loop_*")
 
