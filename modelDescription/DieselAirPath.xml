@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{a416ba02-89e4-f7c4-45ef-87e6069d7871}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{204aecbb-d8f5-b3f7-2ab2-f13b5eb51a0d}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DieselAirPath" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -441,19 +441,19 @@
       <Real unit="bar" start="0.5981891259721203"/>
     </ScalarVariable>
     <ScalarVariable name="fault_egr_flow" valueReference="400" description="EGR flow fault: from fault_egr_flow_time the EGR valve flow is (1 + value) times nominal (+0.1 = 10 % over-flow; thesis §6.4 fault class)" causality="parameter" variability="tunable">
-      <Real min="-1" start="0"/>
+      <Real min="-1" max="10" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_egr_flow_time" valueReference="401" description="Onset time of fault_egr_flow" causality="parameter" variability="tunable">
       <Real unit="s" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_vgt_flow" valueReference="402" description="VGT flow fault: from fault_vgt_flow_time the turbine flow W_t is (1 + value) times nominal" causality="parameter" variability="tunable">
-      <Real min="-1" start="0"/>
+      <Real min="-1" max="10" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_vgt_flow_time" valueReference="403" description="Onset time of fault_vgt_flow" causality="parameter" variability="tunable">
       <Real unit="s" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_egr_leak" valueReference="404" description="Additive EGR leakage flow, flows even with the valve closed (thesis: 0.065 and 0.07 kg/s)" causality="parameter" variability="tunable">
-      <Real unit="kg/s" min="0" start="0"/>
+      <Real unit="kg/s" min="0" max="1" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_egr_leak_time" valueReference="405" description="Onset time of fault_egr_leak" causality="parameter" variability="tunable">
       <Real unit="s" start="0"/>
@@ -465,31 +465,31 @@
       <Real unit="s" start="1000000000"/>
     </ScalarVariable>
     <ScalarVariable name="fault_egr_offset" valueReference="408" description="Additive offset on the effective EGR position" causality="parameter" variability="tunable">
-      <Real unit="%" start="0"/>
+      <Real unit="%" min="-100" max="100" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_egr_offset_time" valueReference="409" description="Onset time of fault_egr_offset" causality="parameter" variability="tunable">
       <Real unit="s" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_vgt_offset" valueReference="410" description="Additive offset on the effective VGT position" causality="parameter" variability="tunable">
-      <Real unit="%" start="0"/>
+      <Real unit="%" min="-100" max="100" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_vgt_offset_time" valueReference="411" description="Onset time of fault_vgt_offset" causality="parameter" variability="tunable">
       <Real unit="s" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_p_im_bias" valueReference="412" description="Additive bias of the p_im sensor (output p_im; p_im_true is unaffected)" causality="parameter" variability="tunable">
-      <Real unit="Pa" start="0"/>
+      <Real unit="Pa" min="-1000000" max="1000000" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_p_im_bias_time" valueReference="413" description="Onset time of fault_p_im_bias" causality="parameter" variability="tunable">
       <Real unit="s" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_p_em_bias" valueReference="414" description="Additive bias of the p_em sensor" causality="parameter" variability="tunable">
-      <Real unit="Pa" start="0"/>
+      <Real unit="Pa" min="-1000000" max="1000000" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_p_em_bias_time" valueReference="415" description="Onset time of fault_p_em_bias" causality="parameter" variability="tunable">
       <Real unit="s" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_W_c_bias" valueReference="416" description="Additive bias of the W_c sensor" causality="parameter" variability="tunable">
-      <Real unit="kg/s" start="0"/>
+      <Real unit="kg/s" min="-1" max="1" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_W_c_bias_time" valueReference="417" description="Onset time of fault_W_c_bias" causality="parameter" variability="tunable">
       <Real unit="s" start="0"/>

@@ -335,12 +335,21 @@ impl<T: Slave> Instance<T> {
         Ok(if warned { Fmi2Res::Warning } else { Fmi2Res::Ok })
     }
 
-    /// `fmi2GetReal`.
+    /// `fmi2GetReal`. A non-finite value is never handed out with fmi2OK: it is an error that
+    /// names the variable.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
-        self.get_values(vrs, out, BaseType::Real, |k, m| match k {
+        let r = self.get_values(vrs, out, BaseType::Real, |k, m| match k {
             Kind::Real { get, .. } => Some(get(m)),
             _ => None,
-        })
+        })?;
+        if let Some(i) = out.iter().take(vrs.len()).position(|v| !v.is_finite()) {
+            let name = self.var(vrs[i]).map(|v| v.name).unwrap_or("?");
+            return Err(Failure::error(format!(
+                "fmi2GetReal: variable '{name}' (vr {}) is not finite ({}); the model state is not usable",
+                vrs[i], out[i]
+            )));
+        }
+        Ok(r)
     }
 
     /// `fmi2GetInteger` (Integers and Enumerations).
@@ -614,7 +623,15 @@ impl<T: Slave> Instance<T> {
         if env.snapshot.state == ModelState::Fatal {
             return Err(Failure::error("the FMU state was taken from an unusable instance"));
         }
-        Ok(env.snapshot)
+        let mut snap = env.snapshot;
+        let c = snap.clock;
+        if !(c.time().is_finite() && snap.start_time.is_finite() && snap.stop_time.is_none_or(f64::is_finite)) {
+            return Err(Failure::error("the serialized FMU state has a non-finite time"));
+        }
+        snap.model
+            .after_deserialize()
+            .map_err(|e| Failure::error(format!("the serialized FMU state is invalid: {e}")))?;
+        Ok(snap)
     }
 
     /// Logs a "not supported" error for a function this co-simulation FMU does not provide.

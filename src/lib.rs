@@ -105,4 +105,12 @@ pub trait Slave: Sized + Clone + serde::Serialize + serde::de::DeserializeOwned 
     fn terminate(&mut self, _log: &Logger) -> CallResult {
         Ok(Fmi2Res::Ok)
     }
+
+    /// Checks a model parsed by `fmi2DeSerializeFMUstate` before it is accepted: bytes from
+    /// outside may be corrupted, so everything derived from the parameters is recomputed and
+    /// everything else validated here. An error refuses the state (fmi2Error), never a panic
+    /// or a hang later.
+    fn after_deserialize(&mut self) -> Result<(), String> {
+        Ok(())
+    }
 }

@@ -5,6 +5,8 @@ from __future__ import annotations
 import pathlib
 import shutil
 import tempfile
+import weakref
+from itertools import count
 from ctypes import byref
 
 import numpy as np
@@ -26,6 +28,19 @@ FmiError = FMICallException
 
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
+# fmpy's native logger proxy keeps one Python callback for the whole process (the last one
+# registered), so messages are dispatched here on the instance name.
+_INSTANCES: "weakref.WeakValueDictionary[bytes, Fmu]" = weakref.WeakValueDictionary()
+
+
+def _dispatch(env, name, status, category, message):
+    f = _INSTANCES.get(name)
+    if f is not None:
+        f._log(status, category, message)
+
+
+_LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
+
 
 class Fmu:
     """One instance of a co-simulation FMU, with variables addressed by name.
@@ -40,9 +55,16 @@ class Fmu:
         self.unzipdir = unzipdir or extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix="fmu-"))
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.messages: list[tuple[str, str, str]] = []
-        self._logger = fmi2CallbackLoggerTYPE(self._log)
+        # Instance names are made unique so that log messages reach the right object.
+        base = instance_name
+        for i in count(1):
+            if instance_name.encode() not in _INSTANCES:
+                break
+            instance_name = f"{base}#{i}"
+        self.instance_name = instance_name
+        _INSTANCES[instance_name.encode()] = self
         self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = self._logger
+        self.callbacks.logger = _LOGGER
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(0)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(0)
         self.callbacks.stepFinished = fmi2StepFinishedTYPE(0)
@@ -58,7 +80,7 @@ class Fmu:
         self.time = 0.0
         self._freed = False
 
-    def _log(self, env, name, status, category, message):
+    def _log(self, status, category, message):
         self.messages.append((_STATUS[status] if 0 <= status < 6 else str(status),
                               category.decode(errors="replace"), message.decode(errors="replace")))
 

@@ -40,6 +40,20 @@ impl From<DelayRepr> for TransportDelay {
 }
 
 impl TransportDelay {
+    /// Checks a deserialized delay: finite positive τ, finite values, entry times increasing.
+    pub fn check(&self) -> Result<(), String> {
+        if !(self.tau.is_finite() && self.tau > 0.0 && self.u_init.is_finite()) {
+            return Err(format!("tau {} or initial value {} is invalid", self.tau, self.u_init));
+        }
+        if self.history.iter().any(|(t, u)| !(t.is_finite() && u.is_finite())) {
+            return Err("a history entry is not finite".to_string());
+        }
+        if self.history.iter().zip(self.history.iter().skip(1)).any(|(a, b)| b.0 <= a.0) {
+            return Err("history times are not increasing".to_string());
+        }
+        Ok(())
+    }
+
     /// A delay of `tau` seconds whose output is `u_init` until the first recorded change has
     /// travelled through.
     pub fn new(tau: f64, u_init: f64) -> Self {

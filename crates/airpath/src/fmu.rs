@@ -171,6 +171,9 @@ macro_rules! param {
 /// in the table, so the plumbing checks it and modelDescription.xml shows it.
 macro_rules! fault {
     ($vr:expr, $name:expr, $f:ident, $unit:expr, $min:expr, $desc:expr) => {
+        fault!($vr, $name, $f, $unit, $min, None, $desc)
+    };
+    ($vr:expr, $name:expr, $f:ident, $unit:expr, $min:expr, $max:expr, $desc:expr) => {
         Var {
             vr: $vr,
             name: $name,
@@ -180,7 +183,7 @@ macro_rules! fault {
             kind: Kind::Real {
                 unit: $unit,
                 min: $min,
-                max: None,
+                max: $max,
                 get: |m: &DieselAirPath| m.plant.faults.$f,
                 set: Some(|m: &mut DieselAirPath, v| {
                     m.plant.faults.$f = v;
@@ -595,6 +598,7 @@ pub static VARIABLES: &[Var<DieselAirPath>] = &[
         egr_flow,
         None,
         Some(-1.0),
+        Some(10.0),
         "EGR flow fault: from fault_egr_flow_time the EGR valve flow is (1 + value) times nominal (+0.1 = 10 % over-flow; thesis §6.4 fault class)"
     ),
     fault!(401, "fault_egr_flow_time", egr_flow_time, Some("s"), None, "Onset time of fault_egr_flow"),
@@ -604,6 +608,7 @@ pub static VARIABLES: &[Var<DieselAirPath>] = &[
         vgt_flow,
         None,
         Some(-1.0),
+        Some(10.0),
         "VGT flow fault: from fault_vgt_flow_time the turbine flow W_t is (1 + value) times nominal"
     ),
     fault!(403, "fault_vgt_flow_time", vgt_flow_time, Some("s"), None, "Onset time of fault_vgt_flow"),
@@ -613,6 +618,7 @@ pub static VARIABLES: &[Var<DieselAirPath>] = &[
         egr_leak,
         Some("kg/s"),
         Some(0.0),
+        Some(1.0),
         "Additive EGR leakage flow, flows even with the valve closed (thesis: 0.065 and 0.07 kg/s)"
     ),
     fault!(405, "fault_egr_leak_time", egr_leak_time, Some("s"), None, "Onset time of fault_egr_leak"),
@@ -632,22 +638,47 @@ pub static VARIABLES: &[Var<DieselAirPath>] = &[
         None,
         "VGT jams from this time: its position stays where it was (default 1e9 = never)"
     ),
-    fault!(408, "fault_egr_offset", egr_offset, Some("%"), None, "Additive offset on the effective EGR position"),
+    fault!(
+        408,
+        "fault_egr_offset",
+        egr_offset,
+        Some("%"),
+        Some(-100.0),
+        Some(100.0),
+        "Additive offset on the effective EGR position"
+    ),
     fault!(409, "fault_egr_offset_time", egr_offset_time, Some("s"), None, "Onset time of fault_egr_offset"),
-    fault!(410, "fault_vgt_offset", vgt_offset, Some("%"), None, "Additive offset on the effective VGT position"),
+    fault!(
+        410,
+        "fault_vgt_offset",
+        vgt_offset,
+        Some("%"),
+        Some(-100.0),
+        Some(100.0),
+        "Additive offset on the effective VGT position"
+    ),
     fault!(411, "fault_vgt_offset_time", vgt_offset_time, Some("s"), None, "Onset time of fault_vgt_offset"),
     fault!(
         412,
         "fault_p_im_bias",
         p_im_bias,
         Some("Pa"),
-        None,
+        Some(-1.0e6),
+        Some(1.0e6),
         "Additive bias of the p_im sensor (output p_im; p_im_true is unaffected)"
     ),
     fault!(413, "fault_p_im_bias_time", p_im_bias_time, Some("s"), None, "Onset time of fault_p_im_bias"),
-    fault!(414, "fault_p_em_bias", p_em_bias, Some("Pa"), None, "Additive bias of the p_em sensor"),
+    fault!(
+        414,
+        "fault_p_em_bias",
+        p_em_bias,
+        Some("Pa"),
+        Some(-1.0e6),
+        Some(1.0e6),
+        "Additive bias of the p_em sensor"
+    ),
     fault!(415, "fault_p_em_bias_time", p_em_bias_time, Some("s"), None, "Onset time of fault_p_em_bias"),
-    fault!(416, "fault_W_c_bias", W_c_bias, Some("kg/s"), None, "Additive bias of the W_c sensor"),
+    fault!(416, "fault_W_c_bias", W_c_bias, Some("kg/s"), Some(-1.0), Some(1.0), "Additive bias of the W_c sensor"),
     fault!(417, "fault_W_c_bias_time", W_c_bias_time, Some("s"), None, "Onset time of fault_W_c_bias"),
     Var {
         vr: 500,
@@ -762,6 +793,10 @@ impl Slave for DieselAirPath {
     fn do_step(&mut self, _t: f64, h: f64, _log: &Logger) -> CallResult {
         self.plant.do_step(h).map_err(Failure::error)?;
         Ok(Fmi2Res::Ok)
+    }
+
+    fn after_deserialize(&mut self) -> Result<(), String> {
+        self.plant.revalidate()
     }
 }
 

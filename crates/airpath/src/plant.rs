@@ -19,6 +19,8 @@ use crate::state::{N_STATES, State};
 pub const DEFAULT_H_MAX: f64 = 1e-3;
 /// Largest allowed internal step [s] (spec §5.4).
 pub const H_MAX_LIMIT: f64 = 5e-3;
+/// Smallest allowed internal step h_max [s] (as declared in modelDescription.xml).
+pub const H_MAX_MIN: f64 = 1e-6;
 /// Internal steps above this size produce a warning [s] (spec §5.4).
 pub const H_MAX_WARN: f64 = 2e-3;
 /// Steady-state criterion max_i |ẋ_i| / s_i (spec §3.4 step 3) [1/s].
@@ -218,11 +220,41 @@ impl Plant {
     }
 
     fn check_h_max(&self) -> Result<(), String> {
-        if self.h_max > 0.0 && self.h_max <= H_MAX_LIMIT {
+        if (H_MAX_MIN..=H_MAX_LIMIT).contains(&self.h_max) {
             Ok(())
         } else {
-            Err(format!("h_max must be in (0, {H_MAX_LIMIT}] s, got {}", self.h_max))
+            Err(format!("h_max must be in [{H_MAX_MIN}, {H_MAX_LIMIT}] s, got {}", self.h_max))
         }
+    }
+
+    /// Re-checks a plant that was deserialized from outside bytes (an FMU state): parameters,
+    /// faults, h_max and the inputs are validated, the parameter-derived constants are
+    /// recomputed instead of trusted, and the states, memory and time must be finite and the
+    /// states within their limits.
+    pub fn revalidate(&mut self) -> Result<(), String> {
+        self.params.validate()?;
+        self.faults.validate()?;
+        self.check_h_max()?;
+        self.inputs.check_finite()?;
+        let active = self.model.params.clone();
+        active.validate()?;
+        self.model = Derived::new(&active);
+        if !self.t.is_finite() {
+            return Err(format!("plant time {} is not finite", self.t));
+        }
+        if let Some((name, v)) = self.x.first_non_finite() {
+            return Err(format!("state {name} = {v} is not finite"));
+        }
+        if self.x.clamped_to(&self.model.limits) != self.x {
+            return Err("a state is outside its integrator limits".to_string());
+        }
+        if !(self.m.x_r.is_finite() && self.m.t_1.is_finite()) {
+            return Err("cylinder-loop memory is not finite".to_string());
+        }
+        for (name, d) in [("EGR", &self.egr_delay), ("VGT", &self.vgt_delay)] {
+            d.check().map_err(|e| format!("{name} delay: {e}"))?;
+        }
+        Ok(())
     }
 
     /// Validates the configuration and sets the initial state at time `t0` (spec §3.4).

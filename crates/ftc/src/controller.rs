@@ -221,6 +221,20 @@ impl Controller {
         })
     }
 
+    /// Re-checks a controller deserialized from outside bytes (an FMU state): the parameters
+    /// are validated, the constants derived from the plant parameters recomputed instead of
+    /// trusted, and the integrator and estimate states must be finite.
+    pub fn revalidate(&mut self) -> Result<(), String> {
+        self.p.validate()?;
+        self.plant.validate()?;
+        self.consts = ModelConsts::new(&self.plant);
+        self.transform = Transform::new(&self.plant);
+        if !self.z.iter().chain(self.delta.iter()).chain(self.op_f.iter()).all(|v| v.is_finite()) {
+            return Err("a controller integrator or estimate is not finite".to_string());
+        }
+        Ok(())
+    }
+
     /// The parameters.
     pub fn params(&self) -> &Params {
         &self.p

@@ -673,6 +673,17 @@ impl Slave for AirPathFTC {
         }
         Ok(Fmi2Res::Ok)
     }
+
+    fn after_deserialize(&mut self) -> Result<(), String> {
+        self.params.validate()?;
+        if self.ctl.params() != &self.params {
+            return Err("the controller's parameters differ from the FMU parameters".to_string());
+        }
+        if !self.t0.is_finite() {
+            return Err(format!("sample clock start {} is not finite", self.t0));
+        }
+        self.ctl.revalidate()
+    }
 }
 
 #[cfg(test)]
