@@ -179,6 +179,14 @@ static VARS: &[Var<Dahlquist>] = &[
         kind: Kind::Real { unit: None, min: None, max: None, get: |m| m.gain * m.x, set: None },
     },
     Var {
+        vr: 11,
+        name: "inv_x",
+        description: "1/x (infinite at x = 0)",
+        causality: Causality::Output,
+        variability: Variability::Continuous,
+        kind: Kind::Real { unit: None, min: None, max: None, get: |m| 1.0 / m.x, set: None },
+    },
+    Var {
         vr: 10,
         name: "calculations",
         description: "calculate_values calls",
@@ -212,6 +220,10 @@ impl Slave for Dahlquist {
         self.calculations += 1;
         Ok(Fmi2Res::Ok)
     }
+    fn after_deserialize(&mut self) -> Result<(), String> {
+        if self.k < 0.0 { Err(format!("k = {} < 0", self.k)) } else { Ok(()) }
+    }
+
     fn do_step(&mut self, _t: f64, h: f64, _log: &Logger) -> CallResult {
         if self.panic_in_step {
             panic!("deliberate panic in do_step");
@@ -254,7 +266,8 @@ fn table_and_description_are_consistent() {
     assert!(xml.contains(&format!("guid=\"{g}\"")));
     assert!(xml.contains("<Unknown index=\"1\"/>"));
     assert!(xml.contains("<Unknown index=\"10\"/>"));
-    assert!(!xml.contains("<Unknown index=\"11\"/>"), "locals are not outputs");
+    assert!(xml.contains("<Unknown index=\"11\"/>"));
+    assert!(!xml.contains("<Unknown index=\"12\"/>"), "locals are not outputs");
     assert!(xml.contains("<Enumeration declaredType=\"Mode\" start=\"1\"/>"));
     assert!(xml.contains("<Item name=\"B\" value=\"2\""));
     assert!(xml.contains("<Unit name=\"K\">"));
@@ -585,4 +598,26 @@ fn shim_refuses_null_and_bad_arguments() {
         assert_eq!(shim::set_debug_logging::<Dahlquist>(c, 1, 1, cats.as_ptr()), fmi2Error);
         shim::free_instance::<Dahlquist>(c);
     }
+}
+
+#[test]
+fn non_finite_outputs_are_errors_not_ok() {
+    let mut i = new_instance(true);
+    assert_eq!(i.call(Call::SetReal, |i| i.set_real(&[6], &[0.0])), fmi2OK);
+    i.call(Call::SetupExperiment, |i| i.setup_experiment(None, 0.0, None));
+    i.call(Call::EnterInitializationMode, |i| i.enter_initialization_mode());
+    i.call(Call::ExitInitializationMode, |i| i.exit_initialization_mode());
+    let mut v = [0.0; 2];
+    assert_eq!(i.call(Call::GetReal, |i| i.get_real(&[0, 11], &mut v)), fmi2Error);
+    assert!(last_error(&i).contains("'inv_x'") && last_error(&i).contains("not finite"));
+}
+
+#[test]
+fn deserialized_states_are_checked_by_the_model() {
+    let i = initialized();
+    let bytes = i.serialize_snapshot(&i.snapshot()).unwrap();
+    let text = String::from_utf8(bytes).unwrap().replace("\"k\":1.0", "\"k\":-1.0");
+    assert!(text.contains("-1.0"));
+    let err = i.deserialize_snapshot(text.as_bytes()).err().unwrap();
+    assert!(err.message.contains("k = -1 < 0"), "{}", err.message);
 }
