@@ -443,6 +443,25 @@ pub fn model_description<T: Slave>() -> Result<String, String> {
     Ok(format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"))
 }
 
+/// The golden-file check of a model's `modelDescription.xml`: compares the XML generated for `T`
+/// with the committed file `<modelDescription dir>/<modelIdentifier>.xml`; with the environment
+/// variable `UPDATE_GOLDEN` set, writes the file first. Used by each model's unit tests.
+pub fn check_golden<T: Slave>(dir: &std::path::Path) -> Result<(), String> {
+    let xml = model_description::<T>()?;
+    let path = dir.join(format!("{}.xml", T::INFO.model_identifier));
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        std::fs::write(&path, &xml).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    let golden = std::fs::read_to_string(&path).unwrap_or_default();
+    if golden != xml {
+        return Err(format!(
+            "{} is stale: run `UPDATE_GOLDEN=1 cargo test` or `cargo xtask fmu`, and commit it",
+            path.display()
+        ));
+    }
+    Ok(())
+}
+
 fn html_escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }

@@ -641,20 +641,38 @@ fn no_status(call: Call, kind: fmi2StatusKind) -> Failure {
     ))
 }
 
-/// `fmi2GetStatus`.
+/// The common body of the five `fmi2Get*Status` functions: `value` must not be NULL; `answer`
+/// gives the value for the status kinds that apply, `None` for those that do not (fmi2Discard).
+///
+/// # Safety
+/// FMI 2.0 pointer contract; `value` NULL or writable.
+unsafe fn status_query<T: Slave, V>(
+    c: fmi2Component,
+    call: Call,
+    kind: fmi2StatusKind,
+    value: *mut V,
+    answer: impl FnOnce(&Instance<T>, fmi2StatusKind) -> Option<V>,
+) -> fmi2Status {
+    // SAFETY: FMI pointer contract.
+    unsafe {
+        with::<T>(c, call, |inst| {
+            if value.is_null() {
+                return Err(Failure::error("value is NULL"));
+            }
+            let v = answer(inst, kind).ok_or_else(|| no_status(call, kind))?;
+            *value = v;
+            Ok(Fmi2Res::Ok)
+        })
+    }
+}
+
+/// `fmi2GetStatus`: no asynchronous step is ever pending, so no kind applies.
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
 pub unsafe fn get_status<T: Slave>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
     // SAFETY: FMI pointer contract.
-    unsafe {
-        with::<T>(c, Call::GetStatus, |_| {
-            if value.is_null() {
-                return Err(Failure::error("value is NULL"));
-            }
-            Err(no_status(Call::GetStatus, kind))
-        })
-    }
+    unsafe { status_query::<T, _>(c, Call::GetStatus, kind, value, |_, _| None) }
 }
 
 /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime`.
@@ -664,15 +682,8 @@ pub unsafe fn get_status<T: Slave>(c: fmi2Component, kind: fmi2StatusKind, value
 pub unsafe fn get_real_status<T: Slave>(c: fmi2Component, kind: fmi2StatusKind, value: *mut f64) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe {
-        with::<T>(c, Call::GetRealStatus, |inst| {
-            if value.is_null() {
-                return Err(Failure::error("value is NULL"));
-            }
-            if kind != fmi2LastSuccessfulTime {
-                return Err(no_status(Call::GetRealStatus, kind));
-            }
-            *value = inst.last_successful_time();
-            Ok(Fmi2Res::Ok)
+        status_query::<T, _>(c, Call::GetRealStatus, kind, value, |inst, k| {
+            (k == fmi2LastSuccessfulTime).then(|| inst.last_successful_time())
         })
     }
 }
@@ -687,14 +698,7 @@ pub unsafe fn get_integer_status<T: Slave>(
     value: *mut fmi2Integer,
 ) -> fmi2Status {
     // SAFETY: FMI pointer contract.
-    unsafe {
-        with::<T>(c, Call::GetIntegerStatus, |_| {
-            if value.is_null() {
-                return Err(Failure::error("value is NULL"));
-            }
-            Err(no_status(Call::GetIntegerStatus, kind))
-        })
-    }
+    unsafe { status_query::<T, _>(c, Call::GetIntegerStatus, kind, value, |_, _| None) }
 }
 
 /// `fmi2GetBooleanStatus`: `fmi2Terminated`.
@@ -708,15 +712,8 @@ pub unsafe fn get_boolean_status<T: Slave>(
 ) -> fmi2Status {
     // SAFETY: FMI pointer contract.
     unsafe {
-        with::<T>(c, Call::GetBooleanStatus, |inst| {
-            if value.is_null() {
-                return Err(Failure::error("value is NULL"));
-            }
-            if kind != fmi2Terminated {
-                return Err(no_status(Call::GetBooleanStatus, kind));
-            }
-            *value = if inst.wants_to_terminate() { fmi2True } else { fmi2False };
-            Ok(Fmi2Res::Ok)
+        status_query::<T, _>(c, Call::GetBooleanStatus, kind, value, |inst, k| {
+            (k == fmi2Terminated).then(|| if inst.wants_to_terminate() { fmi2True } else { fmi2False })
         })
     }
 }
@@ -731,14 +728,7 @@ pub unsafe fn get_string_status<T: Slave>(
     value: *mut fmi2String,
 ) -> fmi2Status {
     // SAFETY: FMI pointer contract.
-    unsafe {
-        with::<T>(c, Call::GetStringStatus, |_| {
-            if value.is_null() {
-                return Err(Failure::error("value is NULL"));
-            }
-            Err(no_status(Call::GetStringStatus, kind))
-        })
-    }
+    unsafe { status_query::<T, _>(c, Call::GetStringStatus, kind, value, |_, _| None) }
 }
 
 #[cfg(test)]

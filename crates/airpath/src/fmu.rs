@@ -852,15 +852,7 @@ mod tests {
 
     #[test]
     fn golden_model_description_is_up_to_date() {
-        let xml = fmi2::model_description::<DieselAirPath>().unwrap();
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../modelDescription/DieselAirPath.xml");
-        if std::env::var_os("UPDATE_GOLDEN").is_some() {
-            std::fs::write(path, &xml).unwrap();
-        }
-        let golden = std::fs::read_to_string(path).unwrap_or_default();
-        assert!(
-            golden == xml,
-            "modelDescription/DieselAirPath.xml is stale: run `UPDATE_GOLDEN=1 cargo test -p airpath` or `cargo xtask fmu`"
-        );
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../modelDescription");
+        fmi2::model_description::check_golden::<DieselAirPath>(&dir).unwrap();
     }
 }

@@ -783,12 +783,7 @@ mod tests {
 
     #[test]
     fn golden_model_description_is_up_to_date() {
-        let xml = fmi2::model_description::<AirPathFTC>().unwrap();
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../modelDescription/AirPathFTC.xml");
-        if std::env::var_os("UPDATE_GOLDEN").is_some() {
-            std::fs::write(path, &xml).unwrap();
-        }
-        let golden = std::fs::read_to_string(path).unwrap_or_default();
-        assert!(golden == xml, "modelDescription/AirPathFTC.xml is stale: run `UPDATE_GOLDEN=1 cargo test -p ftc`");
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../modelDescription");
+        fmi2::model_description::check_golden::<AirPathFTC>(&dir).unwrap();
     }
 }
