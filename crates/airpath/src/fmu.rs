@@ -762,9 +762,16 @@ impl Slave for DieselAirPath {
         })
     }
 
-    fn setup_experiment(&mut self, start: f64, _stop: Option<f64>, _tol: Option<f64>, _log: &Logger) -> CallResult {
+    fn setup_experiment(&mut self, start: f64, _stop: Option<f64>, tol: Option<f64>, log: &Logger) -> CallResult {
         self.start_time = start;
         self.initialized = false;
+        if let Some(t) = tol {
+            // FMI 2.0 makes the tolerance a hint; say that this FMU does not use it.
+            log.event(&format!(
+                "tolerance {t} noted but not used: fixed-step RK4 with h_max = {} s (set h_max instead)",
+                self.plant.h_max
+            ));
+        }
         Ok(Fmi2Res::Ok)
     }
 
