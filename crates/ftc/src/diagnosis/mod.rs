@@ -1,0 +1,520 @@
+//! Fault diagnosis that isolates (issue 10): residuals with a known fault structure, a CUSUM
+//! change detector per residual, signature matching and parametric tests of the fault models,
+//! and the estimates (flow gains, leak, stuck positions, sensor biases). The analysis, the
+//! signature matrix and the proofs of what cannot be isolated are in `docs/diagnosis.md`.
+//!
+//! Allocation-free per sample (the VGT replica's history is allocated once, like the EGR
+//! replica's); the whole state is serialisable and checked by [`Diagnoser::check`].
+
+pub mod cusum;
+pub mod replica;
+pub mod residuals;
+
+use airpath::Params as PlantParams;
+use serde::{Deserialize, Serialize};
+
+use crate::model::{ModelConsts, Operating};
+use cusum::Cusum;
+use residuals::{N_RES, Point, Residuals};
+
+/// The isolated fault (FMU Enumeration `diagnosis`; the Integer `diagnosis_code` is the
+/// position in [`Class::ALL`]).
+#[allow(non_camel_case_types)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Class {
+    /// No fault detected.
+    #[default]
+    NONE,
+    /// Multiplicative EGR flow fault.
+    EGR_FLOW,
+    /// Multiplicative VGT flow fault.
+    VGT_FLOW,
+    /// Additive EGR leak.
+    EGR_LEAK,
+    /// EGR valve stuck.
+    EGR_STUCK,
+    /// VGT stuck.
+    VGT_STUCK,
+    /// p_im sensor bias.
+    SENSOR_P_IM,
+    /// p_em sensor bias.
+    SENSOR_P_EM,
+    /// W_c sensor bias.
+    SENSOR_W_C,
+    /// A fault is detected but not (yet) isolated.
+    UNKNOWN,
+}
+
+impl Class {
+    /// All classes in code order (code = index).
+    pub const ALL: [Class; 10] = [
+        Class::NONE,
+        Class::EGR_FLOW,
+        Class::VGT_FLOW,
+        Class::EGR_LEAK,
+        Class::EGR_STUCK,
+        Class::VGT_STUCK,
+        Class::SENSOR_P_IM,
+        Class::SENSOR_P_EM,
+        Class::SENSOR_W_C,
+        Class::UNKNOWN,
+    ];
+    /// The item names (FMU Enumeration items).
+    pub const NAMES: [&'static str; 10] = [
+        "NONE",
+        "EGR_FLOW",
+        "VGT_FLOW",
+        "EGR_LEAK",
+        "EGR_STUCK",
+        "VGT_STUCK",
+        "SENSOR_P_IM",
+        "SENSOR_P_EM",
+        "SENSOR_W_C",
+        "UNKNOWN",
+    ];
+
+    /// Integer code (0 NONE … 9 UNKNOWN).
+    pub fn code(self) -> i32 {
+        Class::ALL.iter().position(|c| *c == self).unwrap_or(9) as i32
+    }
+
+    /// Item name.
+    pub fn name(self) -> &'static str {
+        Class::NAMES[self.code() as usize]
+    }
+
+    /// Whether this is a sensor fault.
+    pub fn is_sensor(self) -> bool {
+        matches!(self, Class::SENSOR_P_IM | Class::SENSOR_P_EM | Class::SENSOR_W_C)
+    }
+}
+
+/// Candidate sets (bit i = class code i) of the structural isolation stage.
+const EGR_PATH: u16 = (1 << 1) | (1 << 3) | (1 << 4);
+const VGT_PATH: u16 = (1 << 2) | (1 << 5);
+const ALL_FAULTS: u16 = 0b01_1111_1110;
+
+/// Tuning of the diagnosis (controller parameters `diag_*`, ranges in
+/// [`crate::params::range`]; values measured by `scripts/diag_thresholds.sh`, see
+/// `docs/diagnosis.md#thresholds`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Tuning {
+    /// Residual filter time constant [s].
+    pub tau: f64,
+    /// CUSUM drift ν per residual (units of the residual: kg/s).
+    pub drift: [f64; N_RES],
+    /// CUSUM threshold H per residual [kg/s · s].
+    pub alarm: [f64; N_RES],
+    /// Noise level of the filtered EGR and VGT path residuals for the parametric tests [kg/s].
+    pub fit_sigma: [f64; 2],
+    /// A fault model is accepted if its mean squared fit error is ≤ this × σ².
+    pub fit_accept: f64,
+    /// … and every other model's is ≥ this × the accepted one's.
+    pub fit_ratio: f64,
+    /// Least amount of data for a parametric decision [s].
+    pub fit_min: f64,
+    /// A structural signature must be stable this long before it is reported [s].
+    pub confirm: f64,
+    /// An episode ends when every CUSUM statistic has been zero this long [s].
+    pub clear: f64,
+}
+
+impl Default for Tuning {
+    fn default() -> Self {
+        Tuning {
+            tau: 0.2,
+            drift: [0.002, 0.004, 0.004, 0.003, 0.005],
+            alarm: [0.001, 0.002, 0.002, 0.0015, 0.0025],
+            fit_sigma: [0.0008, 0.0015],
+            fit_accept: 9.0,
+            fit_ratio: 4.0,
+            fit_min: 0.5,
+            confirm: 0.3,
+            clear: 5.0,
+        }
+    }
+}
+
+/// Least-squares sums of one one-parameter fault model y = θ φ.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Fit {
+    /// Σ y².
+    pub yy: f64,
+    /// Σ y φ.
+    pub yp: f64,
+    /// Σ φ².
+    pub pp: f64,
+}
+
+impl Fit {
+    fn add(&mut self, y: f64, phi: f64) {
+        self.yy += y * y;
+        self.yp += y * phi;
+        self.pp += phi * phi;
+    }
+
+    /// The parameter θ = Σyφ / Σφ².
+    pub fn theta(&self) -> f64 {
+        if self.pp > 0.0 { self.yp / self.pp } else { 0.0 }
+    }
+
+    /// Sum of squared fit errors, ≥ 0.
+    pub fn ssr(&self) -> f64 {
+        if self.pp > 0.0 { (self.yy - self.yp * self.yp / self.pp).max(0.0) } else { self.yy }
+    }
+}
+
+/// Parametric tests of one actuator path: the fault models of the path fitted to the data since
+/// the path's CUSUM left zero.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PathTest {
+    /// Fits of the path's models: EGR (flow gain, leak, stuck), VGT (flow gain, stuck, unused).
+    pub fits: [Fit; 3],
+    /// Samples in the fits.
+    pub n: u32,
+    /// Time since the path's CUSUM left zero [s].
+    pub rising: f64,
+    /// Index of the latched model, or −1.
+    pub chosen: i8,
+}
+
+impl PathTest {
+    fn reset(&mut self) {
+        *self = PathTest { chosen: self.chosen, ..PathTest::default() };
+    }
+
+    /// Normalised mean squared errors SSR/(n σ²) of the models (∞ where a model is excluded).
+    fn scores(&self, sigma: f64, m: usize, excluded: [bool; 3]) -> [f64; 3] {
+        let n = f64::from(self.n.max(1));
+        let mut s = [f64::INFINITY; 3];
+        for i in 0..m {
+            if !excluded[i] {
+                s[i] = self.fits[i].ssr() / (n * sigma * sigma);
+            }
+        }
+        s
+    }
+
+    /// The model that is accepted and clearly better than every other one, if any.
+    fn decide(&self, t: &Tuning, sigma: f64, m: usize, excluded: [bool; 3], h: f64) -> Option<usize> {
+        if f64::from(self.n) * h < t.fit_min {
+            return None;
+        }
+        let s = self.scores(sigma, m, excluded);
+        let (best, sb) =
+            s[..m].iter().enumerate().fold((0, f64::INFINITY), |a, (i, v)| if *v < a.1 { (i, *v) } else { a });
+        if !(sb <= t.fit_accept) {
+            return None;
+        }
+        let others_worse = (0..m).filter(|i| *i != best).all(|i| s[i] >= t.fit_ratio * sb.max(1.0));
+        others_worse.then_some(best)
+    }
+}
+
+/// Diagnosis outputs of one sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DiagOut {
+    /// The isolated class.
+    pub class: Class,
+    /// Estimated bias of the isolated sensor (Pa for p_im/p_em, kg/s for W_c), 0 otherwise.
+    pub sensor_bias_hat: f64,
+    /// Estimated EGR flow gain fault Δ (0 unless EGR_FLOW).
+    pub delta_egr: f64,
+    /// Estimated VGT flow gain fault Δ (0 unless VGT_FLOW).
+    pub delta_vgt: f64,
+    /// Estimated leak [kg/s] (0 unless EGR_LEAK).
+    pub leak: f64,
+    /// Estimated stuck position of the EGR valve [%] (NaN-free; 0 unless EGR_STUCK).
+    pub egr_stuck_pos: f64,
+    /// Estimated stuck VGT position [%] (0 unless VGT_STUCK).
+    pub vgt_stuck_pos: f64,
+    /// Candidate classes still consistent with the residuals (bit i = code i; all faults while
+    /// nothing is detected).
+    pub candidates: u16,
+    /// Filtered residuals.
+    pub r: [f64; N_RES],
+    /// Alarm per residual.
+    pub alarm: [bool; N_RES],
+}
+
+/// The diagnosis state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Diagnoser {
+    res: Residuals,
+    cusum: [Cusum; N_RES],
+    /// Residuals that alarmed during the current episode.
+    seen: [bool; N_RES],
+    /// Episode running (a residual alarmed and the statistics have not been idle for `clear`).
+    active: bool,
+    idle_time: f64,
+    /// Structural candidate and how long it has been stable [s].
+    cand: u16,
+    cand_time: f64,
+    paths: [PathTest; 2],
+    vgt: replica::VgtReplica,
+    out: DiagOut,
+}
+
+/// Inverse of an increasing area function on [lo, hi] by bisection (60 halvings).
+fn invert(f: impl Fn(f64) -> f64, target: f64, lo: f64, hi: f64) -> f64 {
+    let (mut a, mut b) = (lo, hi);
+    if f(a) >= target {
+        return a;
+    }
+    if f(b) <= target {
+        return b;
+    }
+    for _ in 0..60 {
+        let m = 0.5 * (a + b);
+        if f(m) < target {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    0.5 * (a + b)
+}
+
+impl Diagnoser {
+    /// A diagnoser whose VGT replica starts at rest at `u_vgt0` for sample period `h`.
+    pub fn new(plant: &PlantParams, u_vgt0: f64, h: f64) -> Result<Self, String> {
+        Ok(Diagnoser {
+            res: Residuals::default(),
+            cusum: [Cusum::default(); N_RES],
+            seen: [false; N_RES],
+            active: false,
+            idle_time: 0.0,
+            cand: 0,
+            cand_time: 0.0,
+            paths: [PathTest { chosen: -1, ..PathTest::default() }; 2],
+            vgt: replica::VgtReplica::new(plant, u_vgt0, h)?,
+            out: DiagOut { candidates: ALL_FAULTS, ..DiagOut::default() },
+        })
+    }
+
+    /// The latest outputs.
+    pub fn output(&self) -> &DiagOut {
+        &self.out
+    }
+
+    /// The VGT position acting now (replica).
+    pub fn vgt_position(&self) -> f64 {
+        self.vgt.position()
+    }
+
+    /// Checks a deserialized state.
+    pub fn check(&self, plant: &PlantParams, h: f64, t: &Tuning) -> Result<(), String> {
+        self.res.check()?;
+        self.vgt.check(plant, h)?;
+        for (c, a) in self.cusum.iter().zip(t.alarm) {
+            c.check(a)?;
+        }
+        let o = &self.out;
+        let fl =
+            [o.sensor_bias_hat, o.delta_egr, o.delta_vgt, o.leak, o.egr_stuck_pos, o.vgt_stuck_pos, self.idle_time];
+        let fits = self.paths.iter().flat_map(|p| p.fits.iter().flat_map(|f| [f.yy, f.yp, f.pp]).chain([p.rising]));
+        if !fl.iter().copied().chain(fits).chain(o.r).all(f64::is_finite) {
+            return Err("a diagnosis value is not finite".to_string());
+        }
+        if self.idle_time < 0.0 || self.cand_time < 0.0 || !self.cand_time.is_finite() {
+            return Err("a diagnosis timer is negative".to_string());
+        }
+        if self.paths.iter().any(|p| !(-1..=2).contains(&p.chosen) || p.fits.iter().any(|f| f.yy < 0.0 || f.pp < 0.0)) {
+            return Err("a diagnosis path test is inconsistent".to_string());
+        }
+        if self.cand & !ALL_FAULTS != 0 || o.candidates & !ALL_FAULTS != 0 {
+            return Err("diagnosis candidate set has unknown classes".to_string());
+        }
+        Ok(())
+    }
+
+    /// One sample: `op` the (clamped, raw) measurements, `pos_egr` the EGR position acting now
+    /// (replica), `u_vgt_cmd` the VGT command of this sample (recorded in the VGT replica after
+    /// use). Returns the outputs.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(
+        &mut self,
+        plant: &PlantParams,
+        consts: &ModelConsts,
+        op: &Operating,
+        pos_egr: f64,
+        u_vgt_cmd: f64,
+        t: &Tuning,
+        h: f64,
+    ) -> &DiagOut {
+        let pos_vgt = self.vgt.position();
+        let pt = Point::new(plant, consts, op, pos_egr, pos_vgt);
+        self.res.update(plant, consts, pt, h, t.tau);
+        self.vgt.step(u_vgt_cmd, h);
+        let r = self.res.r;
+        let mut alarm = [false; N_RES];
+        for i in 0..N_RES {
+            alarm[i] = self.cusum[i].update(r[i], t.drift[i], t.alarm[i], h);
+        }
+        let idle = self.cusum.iter().all(Cusum::idle);
+        if alarm.iter().any(|a| *a) {
+            self.active = true;
+        }
+        if self.active {
+            for i in 0..N_RES {
+                self.seen[i] |= alarm[i];
+            }
+            self.idle_time = if idle { self.idle_time + h } else { 0.0 };
+            if self.idle_time >= t.clear {
+                self.end_episode();
+            }
+        }
+
+        // Parametric tests: data since the path residual's CUSUM left zero, skipping 2τ of
+        // filter rise.
+        let f = self.res.flows;
+        for (k, (ri, y_s, phi_nom, phi_area)) in
+            [(3usize, f[0], f[2], f[3]), (4, f[1], f[4], f[5])].into_iter().enumerate()
+        {
+            let pt = &mut self.paths[k];
+            if self.cusum[ri].idle() {
+                if pt.chosen < 0 {
+                    pt.reset();
+                }
+                continue;
+            }
+            pt.rising += h;
+            if pt.rising < 2.0 * t.tau || pt.chosen >= 0 {
+                continue;
+            }
+            pt.n = pt.n.saturating_add(1);
+            pt.fits[0].add(r[ri], phi_nom);
+            if k == 0 {
+                pt.fits[1].add(r[ri], 1.0);
+                pt.fits[2].add(y_s, phi_area);
+            } else {
+                pt.fits[1].add(y_s, phi_area);
+            }
+        }
+
+        // Structural isolation on the residuals seen in this episode (single fault):
+        // r_comp, r_turbo, r_turbo_map are insensitive to every actuator fault.
+        let s = self.seen;
+        let cand: u16 = if !self.active {
+            ALL_FAULTS
+        } else {
+            // r_turbo is nearly insensitive to a W_c bias (P_c/ψ_t ≈ W_t ≈ W_c + W_f, so the
+            // bias nearly cancels, docs/diagnosis.md#signature-matrix): the decision uses
+            // r_comp and r_turbo_map; r_turbo only confirms.
+            match (s[0], s[2]) {
+                (true, true) => 1 << Class::SENSOR_P_IM.code(),
+                (false, true) => 1 << Class::SENSOR_P_EM.code(),
+                (true, false) => 1 << Class::SENSOR_W_C.code(),
+                (false, false) if s[1] => (1 << 6) | (1 << 7) | (1 << 8),
+                (false, false) => match (s[3], s[4]) {
+                    (true, false) => EGR_PATH,
+                    (false, true) => VGT_PATH,
+                    (true, true) => EGR_PATH | VGT_PATH,
+                    (false, false) => ALL_FAULTS,
+                },
+            }
+        };
+        if cand == self.cand {
+            self.cand_time += h;
+        } else {
+            self.cand = cand;
+            self.cand_time = 0.0;
+        }
+        let stable = self.cand_time >= t.confirm - 1e-9;
+
+        let mut o =
+            DiagOut { r, alarm, candidates: if stable { cand } else { self.out.candidates }, ..DiagOut::default() };
+        if stable && self.active {
+            o.class = match cand {
+                c if c == 1 << 6 => Class::SENSOR_P_IM,
+                c if c == 1 << 7 => Class::SENSOR_P_EM,
+                c if c == 1 << 8 => Class::SENSOR_W_C,
+                EGR_PATH => self.egr_path(plant, t, h, &mut o),
+                VGT_PATH => self.vgt_path(plant, t, h, &mut o),
+                ALL_FAULTS => Class::NONE,
+                _ => Class::UNKNOWN,
+            };
+        } else if self.active && self.out.class != Class::NONE {
+            o.class = self.out.class;
+            o.candidates = self.out.candidates;
+        }
+        let sens = self.res.sens;
+        o.sensor_bias_hat = match o.class {
+            // r_comp = f_c(ω, p_im) − f_c(ω, p_im + b) ≈ −b ∂f_c/∂p_im.
+            Class::SENSOR_P_IM if sens[0].abs() > 1e-12 => -r[0] / sens[0],
+            // r_turbo_map ≈ −b ∂W_t,pow/∂p_em.
+            Class::SENSOR_P_EM if sens[1].abs() > 1e-12 => -r[2] / sens[1],
+            Class::SENSOR_W_C => r[0],
+            _ => 0.0,
+        };
+        if o.class != Class::EGR_FLOW {
+            o.delta_egr = 0.0;
+        }
+        if o.class != Class::VGT_FLOW {
+            o.delta_vgt = 0.0;
+        }
+        self.out = o;
+        &self.out
+    }
+
+    fn egr_path(&mut self, plant: &PlantParams, t: &Tuning, h: f64, o: &mut DiagOut) -> Class {
+        let pt = &mut self.paths[0];
+        // A leak is additive and positive.
+        let excluded = [false, pt.fits[1].theta() <= 0.0, false];
+        if pt.chosen < 0
+            && let Some(j) = pt.decide(t, t.fit_sigma[0], 3, excluded, h)
+        {
+            pt.chosen = j as i8;
+        }
+        match pt.chosen {
+            0 => {
+                o.delta_egr = pt.fits[0].theta();
+                Class::EGR_FLOW
+            }
+            1 => {
+                o.leak = pt.fits[1].theta();
+                Class::EGR_LEAK
+            }
+            2 => {
+                let area = pt.fits[2].theta();
+                let vertex = -plant.c_egr[1] / (2.0 * plant.c_egr[0]);
+                o.egr_stuck_pos = invert(|u| residuals::f_egr(plant, u), area, 0.0, vertex);
+                Class::EGR_STUCK
+            }
+            _ => Class::UNKNOWN,
+        }
+    }
+
+    fn vgt_path(&mut self, plant: &PlantParams, t: &Tuning, h: f64, o: &mut DiagOut) -> Class {
+        let pt = &mut self.paths[1];
+        if pt.chosen < 0
+            && let Some(j) = pt.decide(t, t.fit_sigma[1], 2, [false; 3], h)
+        {
+            pt.chosen = j as i8;
+        }
+        match pt.chosen {
+            0 => {
+                o.delta_vgt = pt.fits[0].theta();
+                Class::VGT_FLOW
+            }
+            1 => {
+                let area = pt.fits[1].theta();
+                o.vgt_stuck_pos = invert(|u| residuals::f_vgt(plant, u), area, 0.0, 100.0);
+                Class::VGT_STUCK
+            }
+            _ => Class::UNKNOWN,
+        }
+    }
+
+    fn end_episode(&mut self) {
+        self.active = false;
+        self.seen = [false; N_RES];
+        self.idle_time = 0.0;
+        for p in &mut self.paths {
+            *p = PathTest { chosen: -1, ..PathTest::default() };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,242 @@
+//! Residual generator: the analytical redundancy of the plant model (`docs/plant-model.md`
+//! K1–K9, V2–V8, E2–E5, C1–C3, D1, D2, D5) evaluated on the measured signals, as documented
+//! in `docs/diagnosis.md#residuals`.
+//!
+//! Every balance is used in integral form over one sample interval [t_{k−1}, t_k]: the
+//! pressure or kinetic-energy difference over the interval against the trapezoidal mean of the
+//! flows (powers), so that no measured signal is differentiated; the per-interval equation
+//! errors then pass a first-order filter (time constant `tau`).
+
+use airpath::Params;
+use serde::{Deserialize, Serialize};
+
+use crate::model::{ModelConsts, Operating, compressor_flow, eta_c, eta_tm, w_ei, w_f};
+
+/// Number of residuals.
+pub const N_RES: usize = 5;
+
+/// Residual names, in the order of [`Residuals::r`].
+pub const NAMES: [&str; N_RES] = ["r_comp", "r_turbo", "r_turbo_map", "r_egr", "r_vgt"];
+
+/// Quantities of one sample that enter the interval equations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    /// Measured p_im, p_em [Pa], ω_t² [rad²/s²].
+    pub p_im: f64,
+    /// Measured p_em [Pa].
+    pub p_em: f64,
+    /// ω_t² [rad²/s²].
+    pub w2: f64,
+    /// Measured W_c [kg/s].
+    pub w_c: f64,
+    /// Compressor map flow f_c(ω_t, p_im) (K1–K5) [kg/s].
+    pub w_c_map: f64,
+    /// W_ei(p_im, n_e) (C1–C2) [kg/s].
+    pub w_ei: f64,
+    /// W_f (C3) [kg/s].
+    pub w_f: f64,
+    /// k2 = R_e T_em / V_em [Pa/kg].
+    pub k2: f64,
+    /// Compressor power P_c(W_c, p_im) (K6–K9) [W].
+    pub p_c: f64,
+    /// P_c with the map flow instead of the measured one [W].
+    pub p_c_map: f64,
+    /// Specific turbine work ψ_t = c_pe η_tm T_em (1 − Π_t^(1−1/γ_e)) (V2–V5, V8) [J/kg].
+    pub psi_t: f64,
+    /// Nominal EGR valve flow at the acting position (E2–E5) [kg/s].
+    pub w_egr_nom: f64,
+    /// EGR flow per unit area function: W_egr / f_egr (E3–E5) [kg/s].
+    pub g_egr: f64,
+    /// Nominal turbine flow at the acting VGT position (V2, V6, V7) [kg/s].
+    pub w_t_nom: f64,
+    /// Turbine flow per unit f_vgt (V2, V7) [kg/s].
+    pub g_vgt: f64,
+    /// ∂f_c/∂p_im [kg/(s Pa)] (bias sensitivity).
+    pub dwc_dpim: f64,
+    /// ∂ψ_t/∂p_em [J/(kg Pa)] (bias sensitivity).
+    pub dpsi_dpem: f64,
+}
+
+/// Compressor power P_c = W_c c_pa T_amb (Π_c^(1−1/γ_a) − 1)/η_c(W_c, Π_c) (K1, K6–K9).
+pub fn compressor_power(p: &Params, c: &ModelConsts, w_c: f64, p_im: f64) -> f64 {
+    let pi_c = (p_im / p.p_amb).max(1.0);
+    w_c * p.c_pa * p.T_amb * (pi_c.powf(c.mu_a) - 1.0) / eta_c(p, w_c, p_im)
+}
+
+/// Specific turbine work ψ_t = P_tm / W_t = c_pe η_tm T_em (1 − Π_t^(1−1/γ_e)) (V2–V5, V8).
+pub fn turbine_work(p: &Params, c: &ModelConsts, omega_t: f64, t_em: f64, p_em: f64) -> f64 {
+    let pi_t = (p.p_amb / p_em).min(0.9999);
+    p.c_pe * eta_tm(p, omega_t, t_em, p_em) * t_em * (1.0 - pi_t.powf(c.mu_e))
+}
+
+/// EGR flow per unit area function, A_egrmax p_em Ψ_egr / √(T_em R_e) (E3–E5).
+pub fn egr_flow_per_area(p: &Params, p_im: f64, p_em: f64, t_em: f64) -> f64 {
+    let pi_egr = (p_im / p_em).clamp(p.PI_egropt, 1.0);
+    let s = (1.0 - pi_egr) / (1.0 - p.PI_egropt) - 1.0;
+    p.A_egrmax * p_em * (1.0 - s * s) / (t_em * p.R_e).sqrt()
+}
+
+/// EGR area function f_egr(ũ) (E2).
+pub fn f_egr(p: &Params, u: f64) -> f64 {
+    let u_vertex = -p.c_egr[1] / (2.0 * p.c_egr[0]);
+    let u = u.min(u_vertex);
+    ((p.c_egr[0] * u + p.c_egr[1]) * u + p.c_egr[2]).max(0.0)
+}
+
+/// Turbine flow per unit f_vgt, A_vgtmax p_em √(1 − Π_t^K_t) / √(T_em R_e) (V2, V7).
+pub fn vgt_flow_per_area(p: &Params, p_em: f64, t_em: f64) -> f64 {
+    let pi_t = (p.p_amb / p_em).min(0.9999);
+    p.A_vgtmax * p_em * (1.0 - (p.K_t * pi_t.ln()).exp()).sqrt() / (t_em * p.R_e).sqrt()
+}
+
+/// VGT area function f_vgt(ũ) (V6).
+pub fn f_vgt(p: &Params, u: f64) -> f64 {
+    let e = (u - p.c_vgt2) / p.c_vgt1;
+    (p.c_f2 + p.c_f1 * (1.0 - e * e).max(0.0).sqrt()).max(0.0)
+}
+
+impl Point {
+    /// The quantities at measurements `op` with the acting positions `pos_egr`, `pos_vgt`.
+    pub fn new(p: &Params, c: &ModelConsts, op: &Operating, pos_egr: f64, pos_vgt: f64) -> Self {
+        let w_c_map = compressor_flow(p, op.omega_t, op.p_im);
+        let dp = 100.0;
+        let dwc_dpim = (compressor_flow(p, op.omega_t, op.p_im + dp) - w_c_map) / dp;
+        let psi_t = turbine_work(p, c, op.omega_t, op.T_em, op.p_em);
+        let dpsi_dpem = (turbine_work(p, c, op.omega_t, op.T_em, op.p_em + dp) - psi_t) / dp;
+        let g_egr = egr_flow_per_area(p, op.p_im, op.p_em, op.T_em);
+        let g_vgt = vgt_flow_per_area(p, op.p_em, op.T_em);
+        Point {
+            p_im: op.p_im,
+            p_em: op.p_em,
+            w2: op.omega_t * op.omega_t,
+            w_c: op.W_c,
+            w_c_map,
+            w_ei: w_ei(p, c, op.p_im, op.n_e),
+            w_f: w_f(c, op.u_delta, op.n_e),
+            k2: p.R_e * op.T_em / p.V_em,
+            p_c: compressor_power(p, c, op.W_c, op.p_im),
+            p_c_map: compressor_power(p, c, w_c_map, op.p_im),
+            psi_t,
+            w_egr_nom: f_egr(p, pos_egr) * g_egr,
+            g_egr,
+            w_t_nom: f_vgt(p, pos_vgt) * g_vgt,
+            g_vgt,
+            dwc_dpim,
+            dpsi_dpem,
+        }
+    }
+}
+
+/// Equation errors of one interval and the flows they are built from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Interval {
+    /// Equation errors, see [`NAMES`] and `docs/diagnosis.md#residuals`.
+    pub e: [f64; N_RES],
+    /// EGR flow from the intake balance D1 [kg/s].
+    pub w_egr: f64,
+    /// Turbine flow from the two manifold balances D1 + D2 [kg/s].
+    pub w_t: f64,
+    /// Mean nominal EGR flow, per-area function, nominal turbine flow, per-area function.
+    pub nom: [f64; 4],
+    /// Mean bias sensitivities ∂f_c/∂p_im, ∂W_t,pow/∂p_em.
+    pub sens: [f64; 2],
+}
+
+/// The interval equations between samples `a` (t_{k−1}) and `b` (t_k), `h` = t_k − t_{k−1}.
+pub fn interval(p: &Params, c: &ModelConsts, a: &Point, b: &Point, h: f64) -> Interval {
+    let m = |f: fn(&Point) -> f64| 0.5 * (f(a) + f(b));
+    let dpim = (b.p_im - a.p_im) / (h * c.k1);
+    let dpem = (b.p_em - a.p_em) / (h * m(|q| q.k2));
+    // D1: W_egr = Δp_im/(h k1) − W_c + W_ei.
+    let w_egr = dpim - m(|q| q.w_c) + m(|q| q.w_ei);
+    // D1 + D2 (W_egr and W_ei eliminated; C4 W_eo = W_ei + W_f): W_t = W_c + W_f − ṗ_im/k1 − ṗ_em/k2.
+    let w_t = m(|q| q.w_c + q.w_f) - dpim - dpem;
+    let w_t_map = m(|q| q.w_c_map + q.w_f) - dpim - dpem;
+    // D5: J ω ω̇ = P_tm − P_c with P_tm = W_t ψ_t (V8): W_t = (J Δ(ω²)/(2h) + P_c)/ψ_t.
+    let jw = p.J_t * (b.w2 - a.w2) / (2.0 * h);
+    let psi = m(|q| q.psi_t);
+    let w_t_pow = (jw + m(|q| q.p_c)) / psi;
+    let w_t_pow_map = (jw + m(|q| q.p_c_map)) / psi;
+    let w_egr_nom = m(|q| q.w_egr_nom);
+    let w_t_nom = m(|q| q.w_t_nom);
+    Interval {
+        e: [m(|q| q.w_c - q.w_c_map), w_t - w_t_pow, w_t_map - w_t_pow_map, w_egr - w_egr_nom, w_t - w_t_nom],
+        w_egr,
+        w_t,
+        nom: [w_egr_nom, m(|q| q.g_egr), w_t_nom, m(|q| q.g_vgt)],
+        // ∂W_t,pow/∂p_em = −W_t,pow ψ_t'/ψ_t.
+        sens: [m(|q| q.dwc_dpim), -w_t_pow * m(|q| q.dpsi_dpem) / psi],
+    }
+}
+
+/// First-order filter state of the residuals and of the regression signals.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Residuals {
+    /// Filtered residuals.
+    pub r: [f64; N_RES],
+    /// Filtered W_egr (D1), W_t (D1 + D2), W_egr,nom, g_egr, W_t,nom, g_vgt.
+    pub flows: [f64; 6],
+    /// Filtered sensitivities (∂f_c/∂p_im, ∂W_t,pow/∂p_em).
+    pub sens: [f64; 2],
+    /// Previous sample.
+    pub prev: Point,
+    /// Whether `prev` holds a sample.
+    pub primed: bool,
+}
+
+impl Residuals {
+    /// One sample: the interval from the previous sample to `pt`, filtered with time constant
+    /// `tau`. The first sample only primes the state (the filters start at the first interval).
+    pub fn update(&mut self, p: &Params, c: &ModelConsts, pt: Point, h: f64, tau: f64) {
+        if !self.primed {
+            self.prev = pt;
+            self.primed = true;
+            return;
+        }
+        let iv = interval(p, c, &self.prev, &pt, h);
+        self.prev = pt;
+        let first = self.flows[1] == 0.0 && self.flows[0] == 0.0 && self.r == [0.0; N_RES];
+        let al = if first { 1.0 } else { 1.0 - (-h / tau).exp() };
+        for i in 0..N_RES {
+            self.r[i] += al * (iv.e[i] - self.r[i]);
+        }
+        let fl = [iv.w_egr, iv.w_t, iv.nom[0], iv.nom[1], iv.nom[2], iv.nom[3]];
+        for i in 0..6 {
+            self.flows[i] += al * (fl[i] - self.flows[i]);
+        }
+        for i in 0..2 {
+            self.sens[i] += al * (iv.sens[i] - self.sens[i]);
+        }
+    }
+
+    /// All values finite.
+    pub fn check(&self) -> Result<(), String> {
+        let p = &self.prev;
+        let pv = [
+            p.p_im,
+            p.p_em,
+            p.w2,
+            p.w_c,
+            p.w_c_map,
+            p.w_ei,
+            p.w_f,
+            p.k2,
+            p.p_c,
+            p.p_c_map,
+            p.psi_t,
+            p.w_egr_nom,
+            p.g_egr,
+            p.w_t_nom,
+            p.g_vgt,
+            p.dwc_dpim,
+            p.dpsi_dpem,
+        ];
+        if !self.r.iter().chain(&self.flows).chain(&self.sens).chain(&pv).all(|v| v.is_finite()) {
+            return Err("a diagnosis residual is not finite".to_string());
+        }
+        if self.primed && !(p.k2 > 0.0 && p.psi_t > 0.0) {
+            return Err("the diagnosis residual generator holds a non-physical sample".to_string());
+        }
+        Ok(())
+    }
+}
