@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::adaptation::{adapt, regressor};
 use crate::antiwindup::directional;
+use crate::diagnosis::{Class, Diagnoser};
 use crate::fdi::{Detector, EgrReplica, LeakEstimator, LeakTuning};
 use crate::inversion::{Position, egr_position, vgt_position};
 use crate::model::{ModelConsts, Operating, Reduced, egr_flow, reduced, vgt_flow, w_ei};
@@ -154,6 +155,32 @@ pub struct Output {
     pub u_delta_max: f64,
     /// Samples taken.
     pub samples: u64,
+    /// Isolated fault class (docs/diagnosis.md).
+    pub diagnosis: Class,
+    /// Integer code of `diagnosis` (0 NONE … 9 UNKNOWN).
+    pub diagnosis_code: i32,
+    /// EGR valve stuck isolated.
+    pub fault_egr_stuck: bool,
+    /// VGT stuck isolated.
+    pub fault_vgt_stuck: bool,
+    /// p_im sensor bias isolated.
+    pub fault_sensor_p_im: bool,
+    /// p_em sensor bias isolated.
+    pub fault_sensor_p_em: bool,
+    /// W_c sensor bias isolated.
+    pub fault_sensor_W_c: bool,
+    /// Estimated bias of the isolated sensor (Pa for p_im, p_em; kg/s for W_c), 0 otherwise.
+    pub sensor_bias_hat: f64,
+    /// Diagnosis estimate of the EGR flow gain fault (0 unless EGR_FLOW).
+    pub diag_delta_egr: f64,
+    /// Diagnosis estimate of the VGT flow gain fault (0 unless VGT_FLOW).
+    pub diag_delta_vgt: f64,
+    /// Diagnosis estimate of the EGR leak [kg/s] (0 unless EGR_LEAK).
+    pub diag_leak: f64,
+    /// Filtered residuals (r_comp, r_turbo, r_turbo_map, r_egr, r_vgt) [kg/s].
+    pub diag_r: [f64; 5],
+    /// Normalised fit errors of the parametric tests (EGR flow, leak, stuck; VGT flow, stuck).
+    pub diag_scores: [f64; 5],
 }
 
 /// The controller state (everything serialisable for FMU snapshots; no heap).
@@ -171,6 +198,8 @@ pub struct Controller {
     leak: LeakEstimator,
     replica: EgrReplica,
     det: Detector,
+    /// Fault diagnosis (docs/diagnosis.md).
+    diag: Diagnoser,
     prev_n_e: f64,
     prev_u_delta: f64,
     prev_raw: Targets,
@@ -195,7 +224,8 @@ pub fn check_plant(plant: &PlantParams) -> Result<(), String> {
     if plant.BSR_opt.is_nan() || plant.BSR_opt <= 0.0 {
         return Err(format!("plant parameter BSR_opt must be > 0, got {}", plant.BSR_opt));
     }
-    crate::fdi::EgrReplica::hist_len(plant.tau_degr, crate::params::range::SAMPLE_PERIOD.1).map(|_| ())
+    crate::fdi::EgrReplica::hist_len(plant.tau_degr, crate::params::range::SAMPLE_PERIOD.1)?;
+    crate::diagnosis::replica::VgtReplica::hist_len(plant.tau_dvgt, crate::params::range::SAMPLE_PERIOD.1).map(|_| ())
 }
 
 /// Measured signals after the safety clamps of spec §8.10.
@@ -219,6 +249,7 @@ impl Controller {
         // Before the first sample the smoke limit does not restrict (the largest admissible fuel).
         let out = Output { u_egr: p.u_egr_start, u_vgt: p.u_vgt_start, u_delta_max: 250.0, ..Output::default() };
         let replica = EgrReplica::new(&plant, p.u_egr_start, p.sample_period)?;
+        let diag = Diagnoser::new(&plant, p.u_vgt_start, p.sample_period)?;
         Ok(Controller {
             consts: ModelConsts::new(&plant),
             transform: Transform::new(&plant),
@@ -231,6 +262,7 @@ impl Controller {
             leak: LeakEstimator::default(),
             replica,
             det: Detector::default(),
+            diag,
             prev_n_e: 0.0,
             prev_u_delta: 0.0,
             prev_raw: Targets::default(),
@@ -259,6 +291,7 @@ impl Controller {
         self.replica.check(&self.plant, self.p.sample_period)?;
         self.leak.check()?;
         self.det.check()?;
+        self.diag.check(&self.plant, self.p.sample_period, &self.p.diag_tuning())?;
         self.check_finite()?;
         for d in self.delta {
             if !(self.p.delta_min..=self.p.delta_max).contains(&d) {
@@ -414,7 +447,12 @@ impl Controller {
         let p = &self.p;
         let pp = &self.plant;
         let h = p.sample_period;
-        let op = sanitise(pp, y);
+        // Diagnosis stage, fault tolerance: an isolated sensor bias is removed from that
+        // measurement (virtual sensor, docs/diagnosis.md#fault-tolerant-control); the
+        // diagnosis itself always sees the raw measurements.
+        let op_raw = sanitise(pp, y);
+        let op =
+            if p.diag_ftc { sanitise(pp, &crate::diagnosis::virtual_sensor(self.diag.output(), y)) } else { op_raw };
 
         // 1. Set-points.
         let (lam, x) = match p.setpoint_source {
@@ -567,6 +605,20 @@ impl Controller {
         };
         pe = stick(pe, self.prev_sat[0], p.u_egr_min, p.u_egr_max);
         pv = stick(pv, self.prev_sat[1], p.u_vgt_min, p.u_vgt_max);
+        // Diagnosis stage, fault tolerance: a stuck valve is no longer commanded; it is held at
+        // its estimated position and counts as saturated, so that the other actuator serves
+        // its row (the reallocation below) and the integrators and estimates do not wind up.
+        let (hold_e, hold_v) = if p.diag_ftc { crate::diagnosis::holds(self.diag.output()) } else { (None, None) };
+        let held = |q: Position, u: f64, lo: f64, hi: f64| -> Position {
+            let pos = u.clamp(lo, hi);
+            Position { raw: q.raw, pos, sat: if q.raw >= pos { 1 } else { -1 } }
+        };
+        if let Some(u) = hold_e {
+            pe = held(pe, u, elo, ehi);
+        }
+        if let Some(u) = hold_v {
+            pv = held(pv, u, vlo, vhi);
+        }
         if pe.sat != 0 {
             // EGR saturated: the VGT serves the p_em row with the EGR flow really obtained.
             let u1 = (1.0 + d[0]) * egr_flow(pp, pe.pos, op.p_im, op.p_em, op.T_em) + leak_c;
@@ -579,6 +631,9 @@ impl Controller {
             u[1] = u2;
             u[0] = (v[0] - red.n[0] - red.g[0][1] * u2) / red.g[0][0];
             pe = stick(inv_e((u[0] - leak_c) / (1.0 + d[0])), self.prev_sat[0], p.u_egr_min, p.u_egr_max);
+        }
+        if let Some(u) = hold_v {
+            pv = held(pv, u, vlo, vhi);
         }
         self.prev_sat = [pe.sat, pv.sat];
         let sat = [pe.sat, pv.sat];
@@ -631,6 +686,19 @@ impl Controller {
             reset: p.leak_reset,
         };
         let rising = self.leak.update(op.p_im, op.W_c, wei, self.consts.k1, w_nom_act, gated, &tune, h);
+        // Diagnosis stage: residuals on the raw measurements with the acting EGR position and
+        // this sample's VGT command.
+        let class_before = self.diag.output().class;
+        let dg = *self.diag.update(pp, &self.consts, &op_raw, self.replica.position(), pv.pos, &p.diag_tuning(), h);
+        if dg.class != class_before && (dg.class.is_sensor() || dg.class == Class::EGR_STUCK) {
+            // The estimates had absorbed the isolated fault: it is explained now.
+            self.delta[0] = 0.0;
+            if dg.class.is_sensor() {
+                self.delta[1] = 0.0;
+            }
+            self.det.clear(0);
+            self.det.clear(1);
+        }
         self.replica.step(pe.pos, h);
         let flows = Flows {
             w_c: op.W_c,
@@ -682,11 +750,26 @@ impl Controller {
         o.W_egr_meas = self.leak.w_egr_meas;
         o.W_egr_nom_act = w_nom_act;
         o.leak_delta_ls = self.leak.delta_ls;
-        o.fault_egr = self.det.flag[0];
-        o.fault_vgt = self.det.flag[1];
+        // The flags are raised only for their own isolated class (the Δ̂ detector and the leak
+        // estimator stay internal: Detector, LeakEstimator).
+        o.fault_egr = dg.path[0] == Class::EGR_FLOW;
+        o.fault_vgt = dg.path[1] == Class::VGT_FLOW;
         o.fault_egr_type = self.det.kind[0] as i32;
         o.fault_vgt_type = self.det.kind[1] as i32;
-        o.fault_leak = self.leak.flag;
+        o.fault_leak = dg.path[0] == Class::EGR_LEAK;
+        o.diagnosis = dg.class;
+        o.diagnosis_code = dg.class.code();
+        o.fault_egr_stuck = dg.path[0] == Class::EGR_STUCK;
+        o.fault_vgt_stuck = dg.path[1] == Class::VGT_STUCK;
+        o.fault_sensor_p_im = dg.sensor == Class::SENSOR_P_IM;
+        o.fault_sensor_p_em = dg.sensor == Class::SENSOR_P_EM;
+        o.fault_sensor_W_c = dg.sensor == Class::SENSOR_W_C;
+        o.sensor_bias_hat = dg.sensor_bias_hat;
+        o.diag_delta_egr = dg.delta_egr;
+        o.diag_delta_vgt = dg.delta_vgt;
+        o.diag_leak = dg.leak;
+        o.diag_r = dg.r;
+        o.diag_scores = dg.scores;
         o.sat_egr = sat[0] != 0;
         o.sat_vgt = sat[1] != 0;
         o.fdi_gated = gated;

@@ -206,6 +206,17 @@ pub struct Params {
     /// at rest at those positions shows only the model error), beyond it the start positions
     /// are taken as not the plant's and the law starts nearer the model's own command.
     pub bumpless_v_max: f64,
+    /// Diagnosis (docs/diagnosis.md): residual filter time constant [s].
+    pub diag_tau: f64,
+    /// Diagnosis: CUSUM drift ν per residual (r_comp, r_turbo, r_turbo_map, r_egr, r_vgt) [kg/s].
+    pub diag_drift: [f64; 5],
+    /// Diagnosis: CUSUM threshold H per residual [kg/s·s].
+    pub diag_alarm: [f64; 5],
+    /// Diagnosis: noise level of the EGR and VGT path residuals in the parametric tests [kg/s].
+    pub diag_fit_sigma: [f64; 2],
+    /// Diagnosis: fault tolerance on (an isolated sensor bias is removed from the measurement,
+    /// the virtual sensor; a stuck valve is no longer commanded).
+    pub diag_ftc: bool,
 }
 
 impl Default for Params {
@@ -267,6 +278,11 @@ impl Default for Params {
             lambda_min: 1.2,
             fdi_gate_rel: 0.02,
             bumpless_v_max: 0.5,
+            diag_tau: crate::diagnosis::Tuning::DEFAULT.tau,
+            diag_drift: crate::diagnosis::Tuning::DEFAULT.drift,
+            diag_alarm: crate::diagnosis::Tuning::DEFAULT.alarm,
+            diag_fit_sigma: crate::diagnosis::Tuning::DEFAULT.fit_sigma,
+            diag_ftc: true,
         }
     }
 }
@@ -350,6 +366,13 @@ pub mod range {
     pub const FDI_GATE_REL: Range = (1e-4, 10.0);
     /// Bound of the reproduced start-up ṡ [normalised/s] (0.5).
     pub const BUMPLESS_V_MAX: Range = (1e-3, 1e3);
+    /// Diagnosis residual filter time constant [s] (0.2): at least two samples of 10 ms,
+    /// at most what still meets a 2 s detection.
+    pub const DIAG_TAU: Range = (0.02, 2.0);
+    /// Diagnosis CUSUM drift and threshold [kg/s, kg/s·s] (≈ 10⁻³).
+    pub const DIAG_DRIFT: Range = (1e-6, 1.0);
+    /// Diagnosis fit noise level [kg/s] (≈ 10⁻³).
+    pub const DIAG_FIT_SIGMA: Range = (1e-6, 1.0);
 }
 
 /// `v` within `r`, finite and not subnormal (a subnormal value is 0 in all but name and
@@ -363,6 +386,17 @@ fn in_range(name: &str, v: f64, r: Range) -> Result<(), String> {
 }
 
 impl Params {
+    /// The diagnosis tuning of these parameters.
+    pub fn diag_tuning(&self) -> crate::diagnosis::Tuning {
+        crate::diagnosis::Tuning {
+            tau: self.diag_tau,
+            drift: self.diag_drift,
+            alarm: self.diag_alarm,
+            fit_sigma: self.diag_fit_sigma,
+            ..crate::diagnosis::Tuning::DEFAULT
+        }
+    }
+
     /// Checks every value against its declared range ([`range`]) and the relations between
     /// them; `Err` names the first invalid parameter.
     pub fn validate(&self) -> Result<(), String> {
@@ -445,6 +479,14 @@ impl Params {
         ch("lambda_min", self.lambda_min, LAMBDA_MIN)?;
         ch("fdi_gate_rel", self.fdi_gate_rel, FDI_GATE_REL)?;
         ch("bumpless_v_max", self.bumpless_v_max, BUMPLESS_V_MAX)?;
+        ch("diag_tau", self.diag_tau, DIAG_TAU)?;
+        for i in 0..5 {
+            ch("diag_drift", self.diag_drift[i], DIAG_DRIFT)?;
+            ch("diag_alarm", self.diag_alarm[i], DIAG_DRIFT)?;
+        }
+        for i in 0..2 {
+            ch("diag_fit_sigma", self.diag_fit_sigma[i], DIAG_FIT_SIGMA)?;
+        }
         Ok(())
     }
 }

@@ -118,6 +118,18 @@ pub struct Sample {
     pub fuel: [f64; 3],
     /// Engine speed [rpm].
     pub n_e: f64,
+    /// Diagnosis output of the sample (docs/diagnosis.md).
+    pub diagnosis: crate::diagnosis::Class,
+    /// Estimated bias of the isolated sensor.
+    pub sensor_bias_hat: f64,
+    /// Diagnosis estimates: EGR flow gain, VGT flow gain, leak [kg/s].
+    pub diag_est: [f64; 3],
+    /// Diagnosis residuals [kg/s].
+    pub diag_r: [f64; 5],
+    /// Scores of the parametric tests (EGR flow, leak, stuck; VGT flow, stuck).
+    pub diag_scores: [f64; 5],
+    /// Flags: fault_egr_stuck, fault_vgt_stuck, fault_sensor_p_im, fault_sensor_p_em, fault_sensor_W_c.
+    pub diag_flags: [bool; 5],
 }
 
 /// Runs a scenario for `duration` seconds on the thesis profile with the controller parameters
@@ -370,6 +382,18 @@ pub fn run_cfg(params: &Params, cfg: &RunConfig) -> Result<Vec<Sample>, String> 
             diag: [o.W_egr_meas, o.W_egr_nom_act, s.W_egr, o.leak_delta_ls],
             fuel: [u_drv, fuel_applied, o.u_delta_max],
             n_e,
+            diagnosis: o.diagnosis,
+            sensor_bias_hat: o.sensor_bias_hat,
+            diag_est: [o.diag_delta_egr, o.diag_delta_vgt, o.diag_leak],
+            diag_r: o.diag_r,
+            diag_scores: o.diag_scores,
+            diag_flags: [
+                o.fault_egr_stuck,
+                o.fault_vgt_stuck,
+                o.fault_sensor_p_im,
+                o.fault_sensor_p_em,
+                o.fault_sensor_W_c,
+            ],
         });
         plant.set_inputs(Inputs { n_e, u_delta: fuel_applied, u_egr: o.u_egr, u_vgt: o.u_vgt });
         plant.do_step(ts)?;

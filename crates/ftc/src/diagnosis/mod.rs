@@ -83,6 +83,11 @@ impl Class {
         Class::NAMES[self.code() as usize]
     }
 
+    /// Whether this names one fault (not NONE or UNKNOWN).
+    pub fn is_specific(self) -> bool {
+        !matches!(self, Class::NONE | Class::UNKNOWN)
+    }
+
     /// Whether this is a sensor fault.
     pub fn is_sensor(self) -> bool {
         matches!(self, Class::SENSOR_P_IM | Class::SENSOR_P_EM | Class::SENSOR_W_C)
@@ -93,6 +98,7 @@ impl Class {
 const EGR_PATH: u16 = (1 << 1) | (1 << 3) | (1 << 4);
 const VGT_PATH: u16 = (1 << 2) | (1 << 5);
 const ALL_FAULTS: u16 = 0b01_1111_1110;
+const SENSORS: u16 = (1 << 6) | (1 << 7) | (1 << 8);
 
 /// Tuning of the diagnosis (controller parameters `diag_*`, ranges in
 /// [`crate::params::range`]; values measured by `scripts/diag_thresholds.sh`, see
@@ -109,8 +115,8 @@ pub struct Tuning {
     pub fit_sigma: [f64; 2],
     /// A fault model is accepted if its mean squared fit error is ≤ this × σ².
     pub fit_accept: f64,
-    /// … and every other model's is ≥ this × the accepted one's.
-    pub fit_ratio: f64,
+    /// … and every other model is worse by at least this likelihood ratio (see `decide`).
+    pub fit_lr: f64,
     /// Least amount of data for a parametric decision [s].
     pub fit_min: f64,
     /// A structural signature must be stable this long before it is reported [s].
@@ -121,18 +127,23 @@ pub struct Tuning {
 
 impl Default for Tuning {
     fn default() -> Self {
-        Tuning {
-            tau: 0.2,
-            drift: [0.002, 0.004, 0.004, 0.003, 0.005],
-            alarm: [0.001, 0.002, 0.002, 0.0015, 0.0025],
-            fit_sigma: [0.0008, 0.0015],
-            fit_accept: 9.0,
-            fit_ratio: 4.0,
-            fit_min: 0.5,
-            confirm: 0.3,
-            clear: 5.0,
-        }
+        Tuning::DEFAULT
     }
+}
+
+impl Tuning {
+    /// The defaults (see `docs/diagnosis.md#thresholds`).
+    pub const DEFAULT: Tuning = Tuning {
+        tau: 0.2,
+        drift: [0.002, 0.004, 0.004, 0.003, 0.005],
+        alarm: [0.001, 0.002, 0.002, 0.0015, 0.0025],
+        fit_sigma: [0.0008, 0.0015],
+        fit_accept: 3.0,
+        fit_lr: 12.0,
+        fit_min: 0.5,
+        confirm: 0.6,
+        clear: 5.0,
+    };
 }
 
 /// Least-squares sums of one one-parameter fault model y = θ φ.
@@ -195,7 +206,9 @@ impl PathTest {
         s
     }
 
-    /// The model that is accepted and clearly better than every other one, if any.
+    /// The model that is accepted (mean squared error ≤ `fit_accept` σ²) and better than every
+    /// other one by a likelihood ratio of at least `fit_lr`: (SSR_other − SSR_best)/σ² divided
+    /// by the 2τ/h samples that the residual filter correlates (one independent sample each).
     fn decide(&self, t: &Tuning, sigma: f64, m: usize, excluded: [bool; 3], h: f64) -> Option<usize> {
         if f64::from(self.n) * h < t.fit_min {
             return None;
@@ -206,8 +219,9 @@ impl PathTest {
         if !(sb <= t.fit_accept) {
             return None;
         }
-        let others_worse = (0..m).filter(|i| *i != best).all(|i| s[i] >= t.fit_ratio * sb.max(1.0));
-        others_worse.then_some(best)
+        let n_ind = f64::from(self.n) * h / (2.0 * t.tau);
+        let separated = (0..m).filter(|i| *i != best).all(|i| (s[i] - sb) * n_ind >= t.fit_lr);
+        separated.then_some(best)
     }
 }
 
@@ -231,10 +245,17 @@ pub struct DiagOut {
     /// Candidate classes still consistent with the residuals (bit i = code i; all faults while
     /// nothing is detected).
     pub candidates: u16,
+    /// Latched sensor class (NONE if none).
+    pub sensor: Class,
+    /// EGR and VGT path states (NONE, UNKNOWN or the isolated class).
+    pub path: [Class; 2],
     /// Filtered residuals.
     pub r: [f64; N_RES],
     /// Alarm per residual.
     pub alarm: [bool; N_RES],
+    /// Normalised mean squared fit errors of the parametric tests (EGR flow gain, leak, stuck;
+    /// VGT flow gain, stuck); a large value where a model is excluded or has no data.
+    pub scores: [f64; 5],
 }
 
 /// The diagnosis state.
@@ -251,8 +272,32 @@ pub struct Diagnoser {
     cand: u16,
     cand_time: f64,
     paths: [PathTest; 2],
+    /// Latched sensor fault (NONE until isolated).
+    sensor: Class,
+    /// State of the EGR and VGT paths: NONE, UNKNOWN or the latched class.
+    path: [Class; 2],
+    /// The most recently isolated class.
+    last: Class,
     vgt: replica::VgtReplica,
     out: DiagOut,
+}
+
+/// The measurements with the bias of an isolated sensor removed (the virtual sensor of
+/// `docs/diagnosis.md#fault-tolerant-control`).
+pub fn virtual_sensor(o: &DiagOut, y: &crate::controller::Measurements) -> crate::controller::Measurements {
+    let mut v = *y;
+    match o.sensor {
+        Class::SENSOR_P_IM => v.p_im -= o.sensor_bias_hat,
+        Class::SENSOR_P_EM => v.p_em -= o.sensor_bias_hat,
+        Class::SENSOR_W_C => v.W_c -= o.sensor_bias_hat,
+        _ => {}
+    }
+    v
+}
+
+/// Positions at which a stuck EGR valve / VGT is held (estimated stuck position), if isolated.
+pub fn holds(o: &DiagOut) -> (Option<f64>, Option<f64>) {
+    ((o.class == Class::EGR_STUCK).then_some(o.egr_stuck_pos), (o.class == Class::VGT_STUCK).then_some(o.vgt_stuck_pos))
 }
 
 /// Inverse of an increasing area function on [lo, hi] by bisection (60 halvings).
@@ -287,6 +332,9 @@ impl Diagnoser {
             cand: 0,
             cand_time: 0.0,
             paths: [PathTest { chosen: -1, ..PathTest::default() }; 2],
+            sensor: Class::NONE,
+            path: [Class::NONE; 2],
+            last: Class::NONE,
             vgt: replica::VgtReplica::new(plant, u_vgt0, h)?,
             out: DiagOut { candidates: ALL_FAULTS, ..DiagOut::default() },
         })
@@ -355,12 +403,13 @@ impl Diagnoser {
         if alarm.iter().any(|a| *a) {
             self.active = true;
         }
+        let latched = self.sensor.is_specific() || self.path.iter().any(|c| c.is_specific());
         if self.active {
             for i in 0..N_RES {
                 self.seen[i] |= alarm[i];
             }
             self.idle_time = if idle { self.idle_time + h } else { 0.0 };
-            if self.idle_time >= t.clear {
+            if self.idle_time >= t.clear && !latched {
                 self.end_episode();
             }
         }
@@ -379,7 +428,7 @@ impl Diagnoser {
                 continue;
             }
             pt.rising += h;
-            if pt.rising < 2.0 * t.tau || pt.chosen >= 0 {
+            if pt.rising < 2.0 * t.tau {
                 continue;
             }
             pt.n = pt.n.saturating_add(1);
@@ -392,26 +441,42 @@ impl Diagnoser {
             }
         }
 
-        // Structural isolation on the residuals seen in this episode (single fault):
-        // r_comp, r_turbo, r_turbo_map are insensitive to every actuator fault.
+        // Structural stage on the residuals seen in this episode (single fault, except that a
+        // second actuator path may fail after the first one is isolated). r_comp and
+        // r_turbo_map are insensitive to every actuator fault; r_turbo is nearly insensitive to
+        // a W_c bias (P_c/ψ_t ≈ W_t ≈ W_c + W_f, the bias nearly cancels) and only makes an
+        // episode a sensor one (docs/diagnosis.md#signature-matrix).
         let s = self.seen;
-        let cand: u16 = if !self.active {
-            ALL_FAULTS
+        let path_latched = self.path.iter().any(|c| c.is_specific());
+        let sensor_cand: Option<u16> = if self.sensor.is_specific() {
+            Some(1 << self.sensor.code())
         } else {
-            // r_turbo is nearly insensitive to a W_c bias (P_c/ψ_t ≈ W_t ≈ W_c + W_f, so the
-            // bias nearly cancels, docs/diagnosis.md#signature-matrix): the decision uses
-            // r_comp and r_turbo_map; r_turbo only confirms.
             match (s[0], s[2]) {
-                (true, true) => 1 << Class::SENSOR_P_IM.code(),
-                (false, true) => 1 << Class::SENSOR_P_EM.code(),
-                (true, false) => 1 << Class::SENSOR_W_C.code(),
-                (false, false) if s[1] => (1 << 6) | (1 << 7) | (1 << 8),
-                (false, false) => match (s[3], s[4]) {
-                    (true, false) => EGR_PATH,
-                    (false, true) => VGT_PATH,
-                    (true, true) => EGR_PATH | VGT_PATH,
-                    (false, false) => ALL_FAULTS,
-                },
+                (true, true) => Some(1 << Class::SENSOR_P_IM.code()),
+                (false, true) => Some(1 << Class::SENSOR_P_EM.code()),
+                (true, false) => Some(1 << Class::SENSOR_W_C.code()),
+                (false, false) if s[1] => Some(SENSORS),
+                // Both flow residuals at once and no turbo residual: of the single faults only a
+                // p_em bias does this (its turbo residuals are the weakest).
+                (false, false) if s[3] && s[4] && !path_latched => Some(1 << Class::SENSOR_P_EM.code()),
+                _ => None,
+            }
+        };
+        let cand: u16 = match sensor_cand {
+            _ if !self.active => ALL_FAULTS,
+            Some(c) => c,
+            None => {
+                let part = |k: usize, set: u16| {
+                    if self.path[k].is_specific() {
+                        1 << self.path[k].code()
+                    } else if s[3 + k] {
+                        set
+                    } else {
+                        0
+                    }
+                };
+                let c = part(0, EGR_PATH) | part(1, VGT_PATH);
+                if c == 0 { ALL_FAULTS } else { c }
             }
         };
         if cand == self.cand {
@@ -421,43 +486,86 @@ impl Diagnoser {
             self.cand_time = 0.0;
         }
         let stable = self.cand_time >= t.confirm - 1e-9;
-
-        let mut o =
-            DiagOut { r, alarm, candidates: if stable { cand } else { self.out.candidates }, ..DiagOut::default() };
-        if stable && self.active {
-            o.class = match cand {
-                c if c == 1 << 6 => Class::SENSOR_P_IM,
-                c if c == 1 << 7 => Class::SENSOR_P_EM,
-                c if c == 1 << 8 => Class::SENSOR_W_C,
-                EGR_PATH => self.egr_path(plant, t, h, &mut o),
-                VGT_PATH => self.vgt_path(plant, t, h, &mut o),
-                ALL_FAULTS => Class::NONE,
-                _ => Class::UNKNOWN,
-            };
-        } else if self.active && self.out.class != Class::NONE {
-            o.class = self.out.class;
-            o.candidates = self.out.candidates;
+        let mut o = DiagOut { r, alarm, candidates: self.out.candidates, ..DiagOut::default() };
+        if stable && self.active && !self.sensor.is_specific() {
+            o.candidates = cand;
+            if sensor_cand.is_some() {
+                if cand.count_ones() == 1 {
+                    self.sensor = Class::ALL[cand.trailing_zeros() as usize];
+                    self.last = self.sensor;
+                }
+            } else {
+                for k in 0..2 {
+                    if self.path[k].is_specific() || !s[3 + k] {
+                        continue;
+                    }
+                    // The other path must be quiet or already explained.
+                    if s[3 + (1 - k)] && !self.path[1 - k].is_specific() {
+                        self.path[k] = Class::UNKNOWN;
+                        continue;
+                    }
+                    let c = if k == 0 { self.egr_path(plant, t, h) } else { self.vgt_path(plant, t, h) };
+                    self.path[k] = c;
+                    if c.is_specific() {
+                        self.last = c;
+                    }
+                }
+            }
+        }
+        if self.sensor.is_specific() {
+            o.candidates = 1 << self.sensor.code();
+        }
+        // Estimates of the isolated classes.
+        let sc0 = self.paths[0].scores(t.fit_sigma[0], 3, [false, self.paths[0].fits[1].theta() <= 0.0, false]);
+        let sc1 = self.paths[1].scores(t.fit_sigma[1], 2, [false; 3]);
+        o.scores = [sc0[0], sc0[1], sc0[2], sc1[0], sc1[1]].map(|v| v.min(1e9));
+        match self.path[0] {
+            Class::EGR_FLOW => o.delta_egr = self.paths[0].fits[0].theta(),
+            Class::EGR_LEAK => o.leak = self.paths[0].fits[1].theta(),
+            Class::EGR_STUCK => {
+                let vertex = -plant.c_egr[1] / (2.0 * plant.c_egr[0]);
+                let area = self.paths[0].fits[2].theta();
+                o.egr_stuck_pos = invert(|u| residuals::f_egr(plant, u), area, 0.0, vertex);
+            }
+            _ => {}
+        }
+        match self.path[1] {
+            Class::VGT_FLOW => o.delta_vgt = self.paths[1].fits[0].theta(),
+            Class::VGT_STUCK => {
+                let area = self.paths[1].fits[1].theta();
+                o.vgt_stuck_pos = invert(|u| residuals::f_vgt(plant, u), area, 0.0, 100.0);
+            }
+            _ => {}
         }
         let sens = self.res.sens;
-        o.sensor_bias_hat = match o.class {
+        o.sensor_bias_hat = match self.sensor {
             // r_comp = f_c(ω, p_im) − f_c(ω, p_im + b) ≈ −b ∂f_c/∂p_im.
             Class::SENSOR_P_IM if sens[0].abs() > 1e-12 => -r[0] / sens[0],
-            // r_turbo_map ≈ −b ∂W_t,pow/∂p_em.
-            Class::SENSOR_P_EM if sens[1].abs() > 1e-12 => -r[2] / sens[1],
+            // r_vgt = W_t − W_t,nom(p_em + b) ≈ −b ∂W_t,nom/∂p_em.
+            Class::SENSOR_P_EM if sens[2].abs() > 1e-12 => -r[4] / sens[2],
             Class::SENSOR_W_C => r[0],
             _ => 0.0,
         };
-        if o.class != Class::EGR_FLOW {
-            o.delta_egr = 0.0;
-        }
-        if o.class != Class::VGT_FLOW {
-            o.delta_vgt = 0.0;
-        }
+        o.sensor = self.sensor;
+        o.path = self.path;
+        o.class = if self.sensor.is_specific() {
+            self.sensor
+        } else if !self.active {
+            Class::NONE
+        } else if self.path.iter().any(|c| *c == Class::UNKNOWN) {
+            Class::UNKNOWN
+        } else if self.last.is_specific() {
+            self.last
+        } else if o.candidates != ALL_FAULTS {
+            Class::UNKNOWN
+        } else {
+            Class::NONE
+        };
         self.out = o;
         &self.out
     }
 
-    fn egr_path(&mut self, plant: &PlantParams, t: &Tuning, h: f64, o: &mut DiagOut) -> Class {
+    fn egr_path(&mut self, _plant: &PlantParams, t: &Tuning, h: f64) -> Class {
         let pt = &mut self.paths[0];
         // A leak is additive and positive.
         let excluded = [false, pt.fits[1].theta() <= 0.0, false];
@@ -467,25 +575,14 @@ impl Diagnoser {
             pt.chosen = j as i8;
         }
         match pt.chosen {
-            0 => {
-                o.delta_egr = pt.fits[0].theta();
-                Class::EGR_FLOW
-            }
-            1 => {
-                o.leak = pt.fits[1].theta();
-                Class::EGR_LEAK
-            }
-            2 => {
-                let area = pt.fits[2].theta();
-                let vertex = -plant.c_egr[1] / (2.0 * plant.c_egr[0]);
-                o.egr_stuck_pos = invert(|u| residuals::f_egr(plant, u), area, 0.0, vertex);
-                Class::EGR_STUCK
-            }
+            0 => Class::EGR_FLOW,
+            1 => Class::EGR_LEAK,
+            2 => Class::EGR_STUCK,
             _ => Class::UNKNOWN,
         }
     }
 
-    fn vgt_path(&mut self, plant: &PlantParams, t: &Tuning, h: f64, o: &mut DiagOut) -> Class {
+    fn vgt_path(&mut self, _plant: &PlantParams, t: &Tuning, h: f64) -> Class {
         let pt = &mut self.paths[1];
         if pt.chosen < 0
             && let Some(j) = pt.decide(t, t.fit_sigma[1], 2, [false; 3], h)
@@ -493,21 +590,16 @@ impl Diagnoser {
             pt.chosen = j as i8;
         }
         match pt.chosen {
-            0 => {
-                o.delta_vgt = pt.fits[0].theta();
-                Class::VGT_FLOW
-            }
-            1 => {
-                let area = pt.fits[1].theta();
-                o.vgt_stuck_pos = invert(|u| residuals::f_vgt(plant, u), area, 0.0, 100.0);
-                Class::VGT_STUCK
-            }
+            0 => Class::VGT_FLOW,
+            1 => Class::VGT_STUCK,
             _ => Class::UNKNOWN,
         }
     }
 
     fn end_episode(&mut self) {
         self.active = false;
+        self.path = [Class::NONE; 2];
+        self.last = Class::NONE;
         self.seen = [false; N_RES];
         self.idle_time = 0.0;
         for p in &mut self.paths {

@@ -55,6 +55,8 @@ pub struct Point {
     pub dwc_dpim: f64,
     /// ∂ψ_t/∂p_em [J/(kg Pa)] (bias sensitivity).
     pub dpsi_dpem: f64,
+    /// ∂W_t,nom/∂p_em [kg/(s Pa)] (bias sensitivity).
+    pub dwt_dpem: f64,
 }
 
 /// Compressor power P_c = W_c c_pa T_amb (Π_c^(1−1/γ_a) − 1)/η_c(W_c, Π_c) (K1, K6–K9).
@@ -105,6 +107,8 @@ impl Point {
         let dpsi_dpem = (turbine_work(p, c, op.omega_t, op.T_em, op.p_em + dp) - psi_t) / dp;
         let g_egr = egr_flow_per_area(p, op.p_im, op.p_em, op.T_em);
         let g_vgt = vgt_flow_per_area(p, op.p_em, op.T_em);
+        let fv = f_vgt(p, pos_vgt);
+        let dwt_dpem = fv * (vgt_flow_per_area(p, op.p_em + dp, op.T_em) - g_vgt) / dp;
         Point {
             p_im: op.p_im,
             p_em: op.p_em,
@@ -119,10 +123,11 @@ impl Point {
             psi_t,
             w_egr_nom: f_egr(p, pos_egr) * g_egr,
             g_egr,
-            w_t_nom: f_vgt(p, pos_vgt) * g_vgt,
+            w_t_nom: fv * g_vgt,
             g_vgt,
             dwc_dpim,
             dpsi_dpem,
+            dwt_dpem,
         }
     }
 }
@@ -138,8 +143,8 @@ pub struct Interval {
     pub w_t: f64,
     /// Mean nominal EGR flow, per-area function, nominal turbine flow, per-area function.
     pub nom: [f64; 4],
-    /// Mean bias sensitivities ∂f_c/∂p_im, ∂W_t,pow/∂p_em.
-    pub sens: [f64; 2],
+    /// Mean bias sensitivities ∂f_c/∂p_im, ∂W_t,pow/∂p_em, ∂W_t,nom/∂p_em.
+    pub sens: [f64; 3],
 }
 
 /// The interval equations between samples `a` (t_{k−1}) and `b` (t_k), `h` = t_k − t_{k−1}.
@@ -165,7 +170,7 @@ pub fn interval(p: &Params, c: &ModelConsts, a: &Point, b: &Point, h: f64) -> In
         w_t,
         nom: [w_egr_nom, m(|q| q.g_egr), w_t_nom, m(|q| q.g_vgt)],
         // ∂W_t,pow/∂p_em = −W_t,pow ψ_t'/ψ_t.
-        sens: [m(|q| q.dwc_dpim), -w_t_pow * m(|q| q.dpsi_dpem) / psi],
+        sens: [m(|q| q.dwc_dpim), -w_t_pow * m(|q| q.dpsi_dpem) / psi, m(|q| q.dwt_dpem)],
     }
 }
 
@@ -176,12 +181,14 @@ pub struct Residuals {
     pub r: [f64; N_RES],
     /// Filtered W_egr (D1), W_t (D1 + D2), W_egr,nom, g_egr, W_t,nom, g_vgt.
     pub flows: [f64; 6],
-    /// Filtered sensitivities (∂f_c/∂p_im, ∂W_t,pow/∂p_em).
-    pub sens: [f64; 2],
+    /// Filtered sensitivities (∂f_c/∂p_im, ∂W_t,pow/∂p_em, ∂W_t,nom/∂p_em).
+    pub sens: [f64; 3],
     /// Previous sample.
     pub prev: Point,
     /// Whether `prev` holds a sample.
     pub primed: bool,
+    /// Whether the filters have seen an interval.
+    pub started: bool,
 }
 
 impl Residuals {
@@ -195,16 +202,20 @@ impl Residuals {
         }
         let iv = interval(p, c, &self.prev, &pt, h);
         self.prev = pt;
-        let first = self.flows[1] == 0.0 && self.flows[0] == 0.0 && self.r == [0.0; N_RES];
-        let al = if first { 1.0 } else { 1.0 - (-h / tau).exp() };
+        // The residual filters start at 0 (a single interval's equation error is dominated by
+        // the differenced noise); the flow filters at the first interval.
+        let first = !self.started;
+        self.started = true;
+        let al = 1.0 - (-h / tau).exp();
         for i in 0..N_RES {
             self.r[i] += al * (iv.e[i] - self.r[i]);
         }
+        let al = if first { 1.0 } else { al };
         let fl = [iv.w_egr, iv.w_t, iv.nom[0], iv.nom[1], iv.nom[2], iv.nom[3]];
         for i in 0..6 {
             self.flows[i] += al * (fl[i] - self.flows[i]);
         }
-        for i in 0..2 {
+        for i in 0..3 {
             self.sens[i] += al * (iv.sens[i] - self.sens[i]);
         }
     }
@@ -230,6 +241,7 @@ impl Residuals {
             p.g_vgt,
             p.dwc_dpim,
             p.dpsi_dpem,
+            p.dwt_dpem,
         ];
         if !self.r.iter().chain(&self.flows).chain(&self.sens).chain(&pv).all(|v| v.is_finite()) {
             return Err("a diagnosis residual is not finite".to_string());
