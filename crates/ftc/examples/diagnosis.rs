@@ -56,7 +56,7 @@ struct Res {
     t_det: f64,
     t_iso: f64,
     est_err: f64,
-    track: [f64; 2],
+    track: [f64; 4],
 }
 
 fn evaluate(tr: &[Sample], class: Class, mag: f64, t0: f64) -> Res {
@@ -95,16 +95,31 @@ fn evaluate(tr: &[Sample], class: Class, mag: f64, t0: f64) -> Res {
         c if c.is_sensor() => (last.sensor_bias_hat - mag).abs() / mag.abs(),
         _ => f64::NAN,
     };
-    // Tracking of the true x_egr and λ_O once isolated (after 3 s of settling).
-    let mut track = [f64::NAN; 2];
+    // Tracking of the true x_egr and λ_O once isolated: the largest deviation from 3 s after
+    // the isolation on, and the steady deviation (mean over the last 3 s).
+    let mut track = [f64::NAN; 4];
     if !t_iso.is_nan() {
         let w: Vec<&&Sample> = after.iter().filter(|s| s.t >= t0 + t_iso + 3.0).collect();
         if !w.is_empty() {
-            track = [
-                w.iter().fold(0.0f64, |m, s| m.max((s.x_egr - s.x_ref).abs())),
-                w.iter().fold(0.0f64, |m, s| m.max((s.lambda - s.lambda_ref).abs())),
-            ];
+            track[0] = w.iter().fold(0.0f64, |m, s| m.max((s.x_egr - s.x_ref).abs()));
+            track[1] = w.iter().fold(0.0f64, |m, s| m.max((s.lambda - s.lambda_ref).abs()));
         }
+        let w: Vec<&&Sample> = after.iter().filter(|s| s.t >= last.t - 3.0).collect();
+        let n = w.len() as f64;
+        track[2] = (w.iter().map(|s| s.x_egr - s.x_ref).sum::<f64>() / n).abs();
+        track[3] = (w.iter().map(|s| s.lambda - s.lambda_ref).sum::<f64>() / n).abs();
+    }
+    if std::env::var_os("DIAG_DEBUG").is_some() {
+        let w: Vec<&&Sample> = after.iter().filter(|s| s.t >= last.t - 3.0).collect();
+        let m = |f: fn(&Sample) -> f64| w.iter().map(|s| f(s)).sum::<f64>() / w.len() as f64;
+        println!(
+            "  {} {mag}: last 3 s mean x−x^d {:+.4}, λ−λ^d {:+.3}, bias_hat {:.4}, est {:?}",
+            class.name(),
+            m(|s| s.x_egr - s.x_ref),
+            m(|s| s.lambda - s.lambda_ref),
+            last.sensor_bias_hat,
+            last.diag_est
+        );
     }
     Res { injected: class, mag, diagnosed: last.diagnosis, wrong, early, t_det, t_iso, est_err, track }
 }
@@ -253,10 +268,9 @@ fn main() -> Result<(), String> {
         let det: Vec<f64> = rs.iter().map(|r| r.t_det).collect();
         let iso: Vec<f64> = rs.iter().map(|r| r.t_iso).collect();
         let est: Vec<f64> = rs.iter().map(|r| 100.0 * r.est_err).collect();
-        let tx: Vec<f64> = rs.iter().map(|r| r.track[0]).collect();
-        let tl: Vec<f64> = rs.iter().map(|r| r.track[1]).collect();
+        let tr: Vec<Vec<f64>> = (0..4).map(|k| rs.iter().map(|r| r.track[k]).collect()).collect();
         println!(
-            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.2}/{:.2}/{:.2} | {:.2}/{:.2}/{:.2} | {:.1}/{:.1} | {:.4} | {:.3} |",
+            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.2}/{:.2}/{:.2} | {:.2}/{:.2}/{:.2} | {:.1}/{:.1} | {:.4}/{:.4} | {:.3}/{:.3} | {:.4}/{:.4} | {:.3}/{:.3} |",
             class.name(),
             rs.len(),
             100.0 * rs.iter().filter(|r| r.diagnosed == class).count() as f64 / n,
@@ -270,8 +284,14 @@ fn main() -> Result<(), String> {
             pct(&iso, 1.0),
             pct(&est, 0.5),
             pct(&est, 1.0),
-            pct(&tx, 0.95),
-            pct(&tl, 0.95),
+            pct(&tr[0], 0.95),
+            pct(&tr[0], 1.0),
+            pct(&tr[1], 0.95),
+            pct(&tr[1], 1.0),
+            pct(&tr[2], 0.95),
+            pct(&tr[2], 1.0),
+            pct(&tr[3], 0.95),
+            pct(&tr[3], 1.0),
         );
     }
     let correct = res.iter().filter(|r| r.diagnosed == r.injected).count() as f64;

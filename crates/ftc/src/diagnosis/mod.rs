@@ -278,6 +278,9 @@ pub struct Diagnoser {
     path: [Class; 2],
     /// The most recently isolated class.
     last: Class,
+    /// Sensor bias estimate (running mean since isolation) and its sample count.
+    bias_mean: f64,
+    bias_n: u32,
     vgt: replica::VgtReplica,
     out: DiagOut,
 }
@@ -335,6 +338,8 @@ impl Diagnoser {
             sensor: Class::NONE,
             path: [Class::NONE; 2],
             last: Class::NONE,
+            bias_mean: 0.0,
+            bias_n: 0,
             vgt: replica::VgtReplica::new(plant, u_vgt0, h)?,
             out: DiagOut { candidates: ALL_FAULTS, ..DiagOut::default() },
         })
@@ -391,7 +396,13 @@ impl Diagnoser {
         h: f64,
     ) -> &DiagOut {
         let pos_vgt = self.vgt.position();
-        let pt = Point::new(plant, consts, op, pos_egr, pos_vgt);
+        let b = self.bias_mean;
+        let mid = match self.sensor {
+            Class::SENSOR_P_IM => [0.5 * b, 0.0],
+            Class::SENSOR_P_EM => [0.0, 0.5 * b],
+            _ => [0.0; 2],
+        };
+        let pt = Point::new(plant, consts, op, pos_egr, pos_vgt, mid);
         self.res.update(plant, consts, pt, h, t.tau);
         self.vgt.step(u_vgt_cmd, h);
         let r = self.res.r;
@@ -451,10 +462,15 @@ impl Diagnoser {
         let sensor_cand: Option<u16> = if self.sensor.is_specific() {
             Some(1 << self.sensor.code())
         } else {
+            // With r_comp alarmed, the VGT residual tells the two sensors of the compressor map
+            // apart by its size: a W_c bias b gives r_comp = b and r_vgt = b (W_t from the
+            // manifold balances contains W_c), a p_im bias gives r_vgt = 0 (W_t from the
+            // balances uses only pressure differences, W_t,nom no p_im).
+            let wc_like = r[4] * r[0] > 0.0 && r[4].abs() >= 0.5 * r[0].abs();
             match (s[0], s[2]) {
-                (true, true) => Some(1 << Class::SENSOR_P_IM.code()),
+                (true, _) if wc_like => Some(1 << Class::SENSOR_W_C.code()),
+                (true, _) => Some(1 << Class::SENSOR_P_IM.code()),
                 (false, true) => Some(1 << Class::SENSOR_P_EM.code()),
-                (true, false) => Some(1 << Class::SENSOR_W_C.code()),
                 (false, false) if s[1] => Some(SENSORS),
                 // Both flow residuals at once and no turbo residual: of the single faults only a
                 // p_em bias does this (its turbo residuals are the weakest).
@@ -538,7 +554,7 @@ impl Diagnoser {
             _ => {}
         }
         let sens = self.res.sens;
-        o.sensor_bias_hat = match self.sensor {
+        let b_now = match self.sensor {
             // r_comp = f_c(ω, p_im) − f_c(ω, p_im + b) ≈ −b ∂f_c/∂p_im.
             Class::SENSOR_P_IM if sens[0].abs() > 1e-12 => -r[0] / sens[0],
             // r_vgt = W_t − W_t,nom(p_em + b) ≈ −b ∂W_t,nom/∂p_em.
@@ -546,6 +562,13 @@ impl Diagnoser {
             Class::SENSOR_W_C => r[0],
             _ => 0.0,
         };
+        // The estimate is the running mean of b_now since isolation (then a 5 s window).
+        if self.sensor.is_specific() {
+            self.bias_n = self.bias_n.saturating_add(1);
+            let w = 1.0 / f64::from(self.bias_n.min((5.0 / h).ceil().clamp(1.0, 1e6) as u32));
+            self.bias_mean += w * (b_now - self.bias_mean);
+        }
+        o.sensor_bias_hat = self.bias_mean;
         o.sensor = self.sensor;
         o.path = self.path;
         o.class = if self.sensor.is_specific() {

@@ -99,16 +99,20 @@ pub fn f_vgt(p: &Params, u: f64) -> f64 {
 
 impl Point {
     /// The quantities at measurements `op` with the acting positions `pos_egr`, `pos_vgt`.
-    pub fn new(p: &Params, c: &ModelConsts, op: &Operating, pos_egr: f64, pos_vgt: f64) -> Self {
+    /// `mid` = (p_im, p_em) offsets at which the bias sensitivities are evaluated (half the
+    /// current bias estimate: the secant slope between the true and the measured value).
+    pub fn new(p: &Params, c: &ModelConsts, op: &Operating, pos_egr: f64, pos_vgt: f64, mid: [f64; 2]) -> Self {
         let w_c_map = compressor_flow(p, op.omega_t, op.p_im);
         let dp = 100.0;
-        let dwc_dpim = (compressor_flow(p, op.omega_t, op.p_im + dp) - w_c_map) / dp;
+        let pm = (op.p_im - mid[0]).max(p.p_amb);
+        let dwc_dpim = (compressor_flow(p, op.omega_t, pm + dp) - compressor_flow(p, op.omega_t, pm)) / dp;
         let psi_t = turbine_work(p, c, op.omega_t, op.T_em, op.p_em);
         let dpsi_dpem = (turbine_work(p, c, op.omega_t, op.T_em, op.p_em + dp) - psi_t) / dp;
         let g_egr = egr_flow_per_area(p, op.p_im, op.p_em, op.T_em);
         let g_vgt = vgt_flow_per_area(p, op.p_em, op.T_em);
         let fv = f_vgt(p, pos_vgt);
-        let dwt_dpem = fv * (vgt_flow_per_area(p, op.p_em + dp, op.T_em) - g_vgt) / dp;
+        let pe = (op.p_em - mid[1]).max(1.001 * p.p_amb);
+        let dwt_dpem = fv * (vgt_flow_per_area(p, pe + dp, op.T_em) - vgt_flow_per_area(p, pe, op.T_em)) / dp;
         Point {
             p_im: op.p_im,
             p_em: op.p_em,
