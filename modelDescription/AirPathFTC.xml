@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{966dc7e0-e71d-94b0-a4c1-270b0deeb1ab}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{631de69d-6007-6904-15ca-295a012ad233}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -29,6 +29,20 @@
     </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
+    <SimpleType name="Diagnosis">
+      <Enumeration>
+        <Item name="NONE" value="1" description="No fault detected"/>
+        <Item name="EGR_FLOW" value="2" description="Multiplicative EGR flow fault"/>
+        <Item name="VGT_FLOW" value="3" description="Multiplicative VGT flow fault"/>
+        <Item name="EGR_LEAK" value="4" description="Additive EGR leak"/>
+        <Item name="EGR_STUCK" value="5" description="EGR valve stuck"/>
+        <Item name="VGT_STUCK" value="6" description="VGT stuck"/>
+        <Item name="SENSOR_P_IM" value="7" description="Bias of the p_im sensor"/>
+        <Item name="SENSOR_P_EM" value="8" description="Bias of the p_em sensor"/>
+        <Item name="SENSOR_W_C" value="9" description="Bias of the W_c sensor"/>
+        <Item name="UNKNOWN" value="10" description="A fault is detected but not (yet) isolated"/>
+      </Enumeration>
+    </SimpleType>
     <SimpleType name="Algorithm">
       <Enumeration>
         <Item name="STA" value="1" description="Super-twisting algorithm (thesis 5.1-5.2, spec controller.md section 4)"/>
@@ -150,6 +164,30 @@
     </ScalarVariable>
     <ScalarVariable name="u_delta_max" valueReference="219" description="Smoke limit: the largest fuel that keeps lambda_O &gt;= lambda_min for the oxygen the cylinders receive now (observer of the intake/exhaust oxygen fractions on the measured flows); a master applies min(driver fuel, u_delta_max) to the engine" causality="output" variability="continuous">
       <Real unit="mg/cycle"/>
+    </ScalarVariable>
+    <ScalarVariable name="fault_egr_stuck" valueReference="220" description="EGR valve stuck isolated (detectable only once the command moves away from the stuck position); the valve is then held" causality="output" variability="discrete">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="fault_vgt_stuck" valueReference="221" description="VGT stuck isolated (detectable only once the command moves away from the stuck position); the VGT is then held" causality="output" variability="discrete">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="fault_sensor_p_im" valueReference="222" description="Bias of the p_im sensor isolated; the controller then uses p_im - sensor_bias_hat" causality="output" variability="discrete">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="fault_sensor_p_em" valueReference="223" description="Bias of the p_em sensor isolated; the controller then uses p_em - sensor_bias_hat" causality="output" variability="discrete">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="fault_sensor_W_c" valueReference="224" description="Bias of the W_c sensor isolated; the controller then uses W_c - sensor_bias_hat" causality="output" variability="discrete">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="diagnosis" valueReference="225" description="Isolated fault class (UNKNOWN: detected, not yet isolable; see docs/diagnosis.md)" causality="output" variability="discrete">
+      <Enumeration declaredType="Diagnosis"/>
+    </ScalarVariable>
+    <ScalarVariable name="diagnosis_code" valueReference="226" description="Integer mirror of diagnosis (1 NONE, 2 EGR_FLOW, 3 VGT_FLOW, 4 EGR_LEAK, 5 EGR_STUCK, 6 VGT_STUCK, 7 SENSOR_P_IM, 8 SENSOR_P_EM, 9 SENSOR_W_C, 10 UNKNOWN) for importers without Enumeration support" causality="output" variability="discrete">
+      <Integer min="1" max="10"/>
+    </ScalarVariable>
+    <ScalarVariable name="sensor_bias_hat" valueReference="227" description="Estimated bias of the isolated sensor in that sensor's unit (Pa for p_im and p_em, kg/s for W_c); 0 when no sensor fault is isolated" causality="output" variability="continuous">
+      <Real/>
     </ScalarVariable>
     <ScalarVariable name="algorithm" valueReference="300" description="Control algorithm" causality="parameter" variability="fixed">
       <Enumeration declaredType="Algorithm" start="4"/>
@@ -352,6 +390,72 @@
     <ScalarVariable name="bumpless_v_max" valueReference="367" description="Bound of the start-up sdot that the bumpless integrator initialisation reproduces (normalised units/s); beyond it the start positions are taken as not the plant's" causality="parameter" variability="fixed">
       <Real min="0.001" max="1000" start="0.5"/>
     </ScalarVariable>
+    <ScalarVariable name="diag_tau" valueReference="370" description="Diagnosis residual filter time constant" causality="parameter" variability="fixed">
+      <Real unit="s" min="0.02" max="2" start="0.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_drift[1]" valueReference="371" description="Diagnosis CUSUM drift of r_comp (largest fault-free residual level)" causality="parameter" variability="fixed">
+      <Real unit="kg/s" min="1e-6" max="1" start="0.002"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_drift[2]" valueReference="372" description="Diagnosis CUSUM drift of r_turbo (largest fault-free residual level)" causality="parameter" variability="fixed">
+      <Real unit="kg/s" min="1e-6" max="1" start="0.004"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_drift[3]" valueReference="373" description="Diagnosis CUSUM drift of r_turbo_map (largest fault-free residual level)" causality="parameter" variability="fixed">
+      <Real unit="kg/s" min="1e-6" max="1" start="0.004"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_drift[4]" valueReference="374" description="Diagnosis CUSUM drift of r_egr (largest fault-free residual level)" causality="parameter" variability="fixed">
+      <Real unit="kg/s" min="1e-6" max="1" start="0.003"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_drift[5]" valueReference="375" description="Diagnosis CUSUM drift of r_vgt (largest fault-free residual level)" causality="parameter" variability="fixed">
+      <Real unit="kg/s" min="1e-6" max="1" start="0.005"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_alarm[1]" valueReference="376" description="Diagnosis CUSUM threshold of r_comp [kg/s s]" causality="parameter" variability="fixed">
+      <Real min="1e-6" max="1" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_alarm[2]" valueReference="377" description="Diagnosis CUSUM threshold of r_turbo [kg/s s]" causality="parameter" variability="fixed">
+      <Real min="1e-6" max="1" start="0.002"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_alarm[3]" valueReference="378" description="Diagnosis CUSUM threshold of r_turbo_map [kg/s s]" causality="parameter" variability="fixed">
+      <Real min="1e-6" max="1" start="0.002"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_alarm[4]" valueReference="379" description="Diagnosis CUSUM threshold of r_egr [kg/s s]" causality="parameter" variability="fixed">
+      <Real min="1e-6" max="1" start="0.0015"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_alarm[5]" valueReference="380" description="Diagnosis CUSUM threshold of r_vgt [kg/s s]" causality="parameter" variability="fixed">
+      <Real min="1e-6" max="1" start="0.0025"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_fit_sigma[1]" valueReference="381" description="Noise level of the filtered EGR path residual in the fault-model tests" causality="parameter" variability="fixed">
+      <Real unit="kg/s" min="1e-6" max="1" start="0.0008"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_fit_sigma[2]" valueReference="382" description="Noise level of the filtered VGT path residual in the fault-model tests" causality="parameter" variability="fixed">
+      <Real unit="kg/s" min="1e-6" max="1" start="0.0015"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_ftc" valueReference="383" description="Diagnosis fault tolerance: an isolated sensor bias is removed from that measurement (virtual sensor), a stuck valve is held" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_r_comp" valueReference="630" description="Diagnosis residual r_comp (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_r_turbo" valueReference="631" description="Diagnosis residual r_turbo (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_r_turbo_map" valueReference="632" description="Diagnosis residual r_turbo_map (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_r_egr" valueReference="633" description="Diagnosis residual r_egr (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_r_vgt" valueReference="634" description="Diagnosis residual r_vgt (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_delta_egr" valueReference="635" description="Diagnosis estimate of the EGR flow gain fault (0 unless EGR_FLOW is isolated)" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_delta_vgt" valueReference="636" description="Diagnosis estimate of the VGT flow gain fault (0 unless VGT_FLOW is isolated)" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_leak" valueReference="637" description="Diagnosis estimate of the EGR leak (0 unless EGR_LEAK is isolated)" causality="local" variability="continuous">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
     <ScalarVariable name="s1" valueReference="600" description="Normalised sliding variable s1" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
@@ -438,6 +542,14 @@
       <Unknown index="27"/>
       <Unknown index="28"/>
       <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+      <Unknown index="37"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="10"/>
@@ -460,6 +572,14 @@
       <Unknown index="27"/>
       <Unknown index="28"/>
       <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+      <Unknown index="37"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -157,7 +157,7 @@ pub struct Output {
     pub samples: u64,
     /// Isolated fault class (docs/diagnosis.md).
     pub diagnosis: Class,
-    /// Integer code of `diagnosis` (0 NONE … 9 UNKNOWN).
+    /// Integer code of `diagnosis`, the FMU Enumeration value (1 NONE … 10 UNKNOWN).
     pub diagnosis_code: i32,
     /// EGR valve stuck isolated.
     pub fault_egr_stuck: bool,
@@ -406,6 +406,10 @@ impl Controller {
         if !rest.chain([&w.p_im, &w.p_em, &w.omega_t, &w.x_r, &w.t_1]).all(|v| v.is_finite()) {
             return Err("a set-point prefilter, target or warm-start value is not finite".to_string());
         }
+        if !(o.sensor_bias_hat.is_finite() && o.diag_r.iter().all(|v| v.is_finite())) {
+            return Err("a diagnosis output is not finite".to_string());
+        }
+        self.diag.check(&self.plant, self.p.sample_period, &self.p.diag_tuning())?;
         self.leak.check()
     }
 
@@ -758,7 +762,7 @@ impl Controller {
         o.fault_vgt_type = self.det.kind[1] as i32;
         o.fault_leak = dg.path[0] == Class::EGR_LEAK;
         o.diagnosis = dg.class;
-        o.diagnosis_code = dg.class.code();
+        o.diagnosis_code = dg.class.code() + 1;
         o.fault_egr_stuck = dg.path[0] == Class::EGR_STUCK;
         o.fault_vgt_stuck = dg.path[1] == Class::VGT_STUCK;
         o.fault_sensor_p_im = dg.sensor == Class::SENSOR_P_IM;

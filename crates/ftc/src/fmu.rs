@@ -252,6 +252,20 @@ pub const SETPOINT_SOURCE_ITEMS: &[(&str, &str)] = &[
     ("INPUTS", "lambda_O / x_egr set-points from the inputs lambda_O_ref_in, x_egr_ref_in"),
 ];
 
+/// Items of the `Diagnosis` enumeration (value = position + 1 = `diagnosis_code`).
+pub const DIAGNOSIS_ITEMS: &[(&str, &str)] = &[
+    ("NONE", "No fault detected"),
+    ("EGR_FLOW", "Multiplicative EGR flow fault"),
+    ("VGT_FLOW", "Multiplicative VGT flow fault"),
+    ("EGR_LEAK", "Additive EGR leak"),
+    ("EGR_STUCK", "EGR valve stuck"),
+    ("VGT_STUCK", "VGT stuck"),
+    ("SENSOR_P_IM", "Bias of the p_im sensor"),
+    ("SENSOR_P_EM", "Bias of the p_em sensor"),
+    ("SENSOR_W_C", "Bias of the W_c sensor"),
+    ("UNKNOWN", "A fault is detected but not (yet) isolated"),
+];
+
 fn enum_index(v: i32, n: usize, name: &str) -> Result<usize, String> {
     if v >= 1 && (v as usize) <= n { Ok(v as usize - 1) } else { Err(format!("{name} must be in 1..={n}, got {v}")) }
 }
@@ -366,6 +380,65 @@ pub static VARIABLES: &[Var<AirPathFTC>] = &[
         u_delta_max,
         Some("mg/cycle"),
         "Smoke limit: the largest fuel that keeps lambda_O >= lambda_min for the oxygen the cylinders receive now (observer of the intake/exhaust oxygen fractions on the measured flows); a master applies min(driver fuel, u_delta_max) to the engine"
+    ),
+    // Diagnosis outputs (issue 10; docs/diagnosis.md).
+    bool_output!(
+        220,
+        "fault_egr_stuck",
+        fault_egr_stuck,
+        "EGR valve stuck isolated (detectable only once the command moves away from the stuck position); the valve is then held"
+    ),
+    bool_output!(
+        221,
+        "fault_vgt_stuck",
+        fault_vgt_stuck,
+        "VGT stuck isolated (detectable only once the command moves away from the stuck position); the VGT is then held"
+    ),
+    bool_output!(
+        222,
+        "fault_sensor_p_im",
+        fault_sensor_p_im,
+        "Bias of the p_im sensor isolated; the controller then uses p_im - sensor_bias_hat"
+    ),
+    bool_output!(
+        223,
+        "fault_sensor_p_em",
+        fault_sensor_p_em,
+        "Bias of the p_em sensor isolated; the controller then uses p_em - sensor_bias_hat"
+    ),
+    bool_output!(
+        224,
+        "fault_sensor_W_c",
+        fault_sensor_W_c,
+        "Bias of the W_c sensor isolated; the controller then uses W_c - sensor_bias_hat"
+    ),
+    Var {
+        vr: 225,
+        name: "diagnosis",
+        description: "Isolated fault class (UNKNOWN: detected, not yet isolable; see docs/diagnosis.md)",
+        causality: Causality::Output,
+        variability: Variability::Discrete,
+        kind: Kind::Enumeration {
+            type_name: "Diagnosis",
+            items: DIAGNOSIS_ITEMS,
+            get: |m: &AirPathFTC| m.out().diagnosis_code,
+            set: None,
+        },
+    },
+    Var {
+        vr: 226,
+        name: "diagnosis_code",
+        description: "Integer mirror of diagnosis (1 NONE, 2 EGR_FLOW, 3 VGT_FLOW, 4 EGR_LEAK, 5 EGR_STUCK, 6 VGT_STUCK, 7 SENSOR_P_IM, 8 SENSOR_P_EM, 9 SENSOR_W_C, 10 UNKNOWN) for importers without Enumeration support",
+        causality: Causality::Output,
+        variability: Variability::Discrete,
+        kind: Kind::Integer { min: Some(1), max: Some(10), get: |m: &AirPathFTC| m.out().diagnosis_code, set: None },
+    },
+    output!(
+        227,
+        "sensor_bias_hat",
+        sensor_bias_hat,
+        None,
+        "Estimated bias of the isolated sensor in that sensor's unit (Pa for p_im and p_em, kg/s for W_c); 0 when no sensor fault is isolated"
     ),
     Var {
         vr: 300,
@@ -701,6 +774,205 @@ pub static VARIABLES: &[Var<AirPathFTC>] = &[
         range::BUMPLESS_V_MAX,
         None,
         "Bound of the start-up sdot that the bumpless integrator initialisation reproduces (normalised units/s); beyond it the start positions are taken as not the plant's"
+    ),
+    param!(370, "diag_tau", [diag_tau], range::DIAG_TAU, Some("s"), "Diagnosis residual filter time constant"),
+    param!(
+        371,
+        "diag_drift[1]",
+        [diag_drift[0]],
+        range::DIAG_DRIFT,
+        Some("kg/s"),
+        "Diagnosis CUSUM drift of r_comp (largest fault-free residual level)"
+    ),
+    param!(
+        372,
+        "diag_drift[2]",
+        [diag_drift[1]],
+        range::DIAG_DRIFT,
+        Some("kg/s"),
+        "Diagnosis CUSUM drift of r_turbo (largest fault-free residual level)"
+    ),
+    param!(
+        373,
+        "diag_drift[3]",
+        [diag_drift[2]],
+        range::DIAG_DRIFT,
+        Some("kg/s"),
+        "Diagnosis CUSUM drift of r_turbo_map (largest fault-free residual level)"
+    ),
+    param!(
+        374,
+        "diag_drift[4]",
+        [diag_drift[3]],
+        range::DIAG_DRIFT,
+        Some("kg/s"),
+        "Diagnosis CUSUM drift of r_egr (largest fault-free residual level)"
+    ),
+    param!(
+        375,
+        "diag_drift[5]",
+        [diag_drift[4]],
+        range::DIAG_DRIFT,
+        Some("kg/s"),
+        "Diagnosis CUSUM drift of r_vgt (largest fault-free residual level)"
+    ),
+    param!(
+        376,
+        "diag_alarm[1]",
+        [diag_alarm[0]],
+        range::DIAG_DRIFT,
+        None,
+        "Diagnosis CUSUM threshold of r_comp [kg/s s]"
+    ),
+    param!(
+        377,
+        "diag_alarm[2]",
+        [diag_alarm[1]],
+        range::DIAG_DRIFT,
+        None,
+        "Diagnosis CUSUM threshold of r_turbo [kg/s s]"
+    ),
+    param!(
+        378,
+        "diag_alarm[3]",
+        [diag_alarm[2]],
+        range::DIAG_DRIFT,
+        None,
+        "Diagnosis CUSUM threshold of r_turbo_map [kg/s s]"
+    ),
+    param!(
+        379,
+        "diag_alarm[4]",
+        [diag_alarm[3]],
+        range::DIAG_DRIFT,
+        None,
+        "Diagnosis CUSUM threshold of r_egr [kg/s s]"
+    ),
+    param!(
+        380,
+        "diag_alarm[5]",
+        [diag_alarm[4]],
+        range::DIAG_DRIFT,
+        None,
+        "Diagnosis CUSUM threshold of r_vgt [kg/s s]"
+    ),
+    param!(
+        381,
+        "diag_fit_sigma[1]",
+        [diag_fit_sigma[0]],
+        range::DIAG_FIT_SIGMA,
+        Some("kg/s"),
+        "Noise level of the filtered EGR path residual in the fault-model tests"
+    ),
+    param!(
+        382,
+        "diag_fit_sigma[2]",
+        [diag_fit_sigma[1]],
+        range::DIAG_FIT_SIGMA,
+        Some("kg/s"),
+        "Noise level of the filtered VGT path residual in the fault-model tests"
+    ),
+    Var {
+        vr: 383,
+        name: "diag_ftc",
+        description: "Diagnosis fault tolerance: an isolated sensor bias is removed from that measurement (virtual sensor), a stuck valve is held",
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        kind: Kind::Boolean {
+            get: |m: &AirPathFTC| m.params.diag_ftc,
+            set: Some(|m: &mut AirPathFTC, v| m.set_param(|p| p.diag_ftc = v)),
+        },
+    },
+    Var {
+        vr: 630,
+        name: "diag_r_comp",
+        description: "Diagnosis residual r_comp (filtered, docs/diagnosis.md)",
+        causality: Causality::Local,
+        variability: Variability::Continuous,
+        kind: Kind::Real {
+            unit: Some("kg/s"),
+            min: None,
+            max: None,
+            get: |m: &AirPathFTC| m.out().diag_r[0],
+            set: None,
+        },
+    },
+    Var {
+        vr: 631,
+        name: "diag_r_turbo",
+        description: "Diagnosis residual r_turbo (filtered, docs/diagnosis.md)",
+        causality: Causality::Local,
+        variability: Variability::Continuous,
+        kind: Kind::Real {
+            unit: Some("kg/s"),
+            min: None,
+            max: None,
+            get: |m: &AirPathFTC| m.out().diag_r[1],
+            set: None,
+        },
+    },
+    Var {
+        vr: 632,
+        name: "diag_r_turbo_map",
+        description: "Diagnosis residual r_turbo_map (filtered, docs/diagnosis.md)",
+        causality: Causality::Local,
+        variability: Variability::Continuous,
+        kind: Kind::Real {
+            unit: Some("kg/s"),
+            min: None,
+            max: None,
+            get: |m: &AirPathFTC| m.out().diag_r[2],
+            set: None,
+        },
+    },
+    Var {
+        vr: 633,
+        name: "diag_r_egr",
+        description: "Diagnosis residual r_egr (filtered, docs/diagnosis.md)",
+        causality: Causality::Local,
+        variability: Variability::Continuous,
+        kind: Kind::Real {
+            unit: Some("kg/s"),
+            min: None,
+            max: None,
+            get: |m: &AirPathFTC| m.out().diag_r[3],
+            set: None,
+        },
+    },
+    Var {
+        vr: 634,
+        name: "diag_r_vgt",
+        description: "Diagnosis residual r_vgt (filtered, docs/diagnosis.md)",
+        causality: Causality::Local,
+        variability: Variability::Continuous,
+        kind: Kind::Real {
+            unit: Some("kg/s"),
+            min: None,
+            max: None,
+            get: |m: &AirPathFTC| m.out().diag_r[4],
+            set: None,
+        },
+    },
+    local!(
+        635,
+        "diag_delta_egr",
+        diag_delta_egr,
+        None,
+        "Diagnosis estimate of the EGR flow gain fault (0 unless EGR_FLOW is isolated)"
+    ),
+    local!(
+        636,
+        "diag_delta_vgt",
+        diag_delta_vgt,
+        None,
+        "Diagnosis estimate of the VGT flow gain fault (0 unless VGT_FLOW is isolated)"
+    ),
+    local!(
+        637,
+        "diag_leak",
+        diag_leak,
+        Some("kg/s"),
+        "Diagnosis estimate of the EGR leak (0 unless EGR_LEAK is isolated)"
     ),
     local!(600, "s1", s1, None, "Normalised sliding variable s1"),
     local!(601, "s2", s2, None, "Normalised sliding variable s2"),
