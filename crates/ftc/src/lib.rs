@@ -22,6 +22,7 @@ pub mod setpoint_table;
 pub mod adaptation;
 pub mod antiwindup;
 pub mod controller;
+pub mod diag_bench;
 pub mod diagnosis;
 pub mod fdi;
 pub mod fmu;

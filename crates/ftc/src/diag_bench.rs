@@ -1,0 +1,158 @@
+//! The diagnosis benchmark cases and their evaluation (docs/diagnosis.md#benchmark), shared by
+//! the example `diagnosis` and the test `tests/diagnosis.rs`.
+//!
+//! A faulty run holds its grid point (n_e, u_δ) until 1 s after the onset and then steps u_δ
+//! by 30 mg (up below 130 mg, down above, at 130 mg depending on the onset; for the stuck
+//! faults the direction is the "magnitude" ±1): the stuck faults are not detectable before a
+//! command moves, and the models of one path are told apart only by a change of the valve flow
+//! (docs/diagnosis.md#isolability). Sensor noise of the issue on every faulty run.
+
+use airpath::Faults;
+
+use crate::diagnosis::Class;
+use crate::params::{Algorithm, Params};
+use crate::sim::{Drive, FastCycle, Noise, RunConfig, Sample, Segment, run_cfg};
+
+/// The benchmark's classes and magnitudes (stuck faults: the direction of the u_δ step, ±1).
+pub const CASES: [(Class, [f64; 2]); 8] = [
+    (Class::EGR_FLOW, [0.15, -0.20]),
+    (Class::VGT_FLOW, [0.12, -0.12]),
+    (Class::EGR_LEAK, [0.015, 0.03]),
+    (Class::EGR_STUCK, [1.0, -1.0]),
+    (Class::VGT_STUCK, [1.0, -1.0]),
+    (Class::SENSOR_P_IM, [5000.0, -5000.0]),
+    (Class::SENSOR_P_EM, [8000.0, -8000.0]),
+    (Class::SENSOR_W_C, [0.01, -0.01]),
+];
+
+/// Time from the onset to the u_δ step [s].
+pub const STEP_DELAY: f64 = 1.0;
+
+/// The plant faults of class `class` with magnitude `mag` from `t0`.
+pub fn faults(class: Class, mag: f64, t0: f64) -> Faults {
+    let f = Faults::default();
+    match class {
+        Class::EGR_FLOW => Faults { egr_flow: mag, egr_flow_time: t0, ..f },
+        Class::VGT_FLOW => Faults { vgt_flow: mag, vgt_flow_time: t0, ..f },
+        Class::EGR_LEAK => Faults { egr_leak: mag, egr_leak_time: t0, ..f },
+        Class::EGR_STUCK => Faults { egr_stuck_time: t0, ..f },
+        Class::VGT_STUCK => Faults { vgt_stuck_time: t0, ..f },
+        Class::SENSOR_P_IM => Faults { p_im_bias: mag, p_im_bias_time: t0, ..f },
+        Class::SENSOR_P_EM => Faults { p_em_bias: mag, p_em_bias_time: t0, ..f },
+        Class::SENSOR_W_C => Faults { W_c_bias: mag, W_c_bias_time: t0, ..f },
+        _ => f,
+    }
+}
+
+/// The residual that carries class `class` most directly, as an index of
+/// [`crate::diagnosis::residuals::NAMES`].
+pub fn main_residual(class: Class) -> usize {
+    match class {
+        Class::EGR_FLOW | Class::EGR_LEAK | Class::EGR_STUCK => 3,
+        Class::VGT_FLOW | Class::VGT_STUCK | Class::SENSOR_P_EM => 4,
+        _ => 0,
+    }
+}
+
+/// Result of one faulty run.
+#[derive(Clone, Debug)]
+pub struct Res {
+    /// Injected class.
+    pub injected: Class,
+    /// Magnitude.
+    pub mag: f64,
+    /// Diagnosed class at the end of the run.
+    pub diagnosed: Class,
+    /// A wrong-class flag after the onset: another specific class reported, or fault_egr /
+    /// fault_vgt / fault_leak raised for another class.
+    pub wrong: bool,
+    /// Any diagnosis before the onset.
+    pub early: bool,
+    /// Detection time (diagnosis leaves NONE) after the onset [s] (NaN: never).
+    pub t_det: f64,
+    /// Isolation time (diagnosis = injected) after the onset [s] (NaN: never).
+    pub t_iso: f64,
+    /// Relative error of the class's estimate at the end (NaN for the stuck classes).
+    pub est_err: f64,
+    /// Tracking: max |x_egr − x^d|, max |λ_O − λ^d| from 3 s after the isolation; steady
+    /// |mean(x_egr − x^d)|, |mean(λ_O − λ^d)| over the last 3 s.
+    pub track: [f64; 4],
+    /// Fault size relative to the detection threshold: the largest |main residual| over the run
+    /// after the onset divided by its drift ν.
+    pub ratio: f64,
+}
+
+/// One faulty run: algorithm, grid point, class, magnitude, onset, noise seed.
+pub fn run_case(alg: Algorithm, n: f64, d: f64, class: Class, mag: f64, t0: f64, seed: u64) -> Result<Res, String> {
+    let p = Params { algorithm: alg, ..Params::default() };
+    let up = if matches!(class, Class::EGR_STUCK | Class::VGT_STUCK) {
+        mag > 0.0
+    } else {
+        d < 130.0 || (d == 130.0 && t0 < 12.0)
+    };
+    let d2 = if up { (d + 30.0).min(210.0) } else { (d - 30.0).max(50.0) };
+    let segs = vec![
+        Segment { t0: 0.0, from: (n, d), to: (n, d), ramp: 0.0 },
+        Segment { t0: t0 + STEP_DELAY, from: (n, d), to: (n, d2), ramp: 0.0 },
+    ];
+    let cfg = RunConfig {
+        drive: Drive::Fast(FastCycle { segments: segs }),
+        noise: Some(Noise::realistic(seed)),
+        faults: faults(class, mag, t0),
+        ..RunConfig::thesis(t0 + 10.0)
+    };
+    let tr = run_cfg(&p, &cfg)?;
+    Ok(evaluate(&tr, class, mag, t0, p.diag_drift[main_residual(class)]))
+}
+
+/// Evaluates a faulty run.
+pub fn evaluate(tr: &[Sample], class: Class, mag: f64, t0: f64, nu: f64) -> Res {
+    let after: Vec<&Sample> = tr.iter().filter(|s| s.t >= t0 - 1e-9).collect();
+    let early = tr.iter().any(|s| s.t < t0 - 1e-9 && s.diagnosis != Class::NONE);
+    let t_det = after.iter().find(|s| s.diagnosis != Class::NONE).map_or(f64::NAN, |s| s.t - t0);
+    let t_iso = after.iter().find(|s| s.diagnosis == class).map_or(f64::NAN, |s| s.t - t0);
+    let wrong = after.iter().any(|s| {
+        (s.diagnosis.is_specific() && s.diagnosis != class)
+            || (s.flags[0] && class != Class::EGR_FLOW)
+            || (s.flags[1] && class != Class::VGT_FLOW)
+            || (s.flags[2] && class != Class::EGR_LEAK)
+    });
+    let last = tr.last().expect("a run has samples");
+    let est_err = match class {
+        Class::EGR_FLOW => (last.diag_est[0] - mag).abs() / mag.abs(),
+        Class::VGT_FLOW => (last.diag_est[1] - mag).abs() / mag.abs(),
+        Class::EGR_LEAK => (last.diag_est[2] - mag).abs() / mag.abs(),
+        c if c.is_sensor() => (last.sensor_bias_hat - mag).abs() / mag.abs(),
+        _ => f64::NAN,
+    };
+    let mut track = [f64::NAN; 4];
+    if !t_iso.is_nan() {
+        let w: Vec<&&Sample> = after.iter().filter(|s| s.t >= t0 + t_iso + 3.0).collect();
+        if !w.is_empty() {
+            track[0] = w.iter().fold(0.0f64, |m, s| m.max((s.x_egr - s.x_ref).abs()));
+            track[1] = w.iter().fold(0.0f64, |m, s| m.max((s.lambda - s.lambda_ref).abs()));
+        }
+        let w: Vec<&&Sample> = after.iter().filter(|s| s.t >= last.t - 3.0).collect();
+        let n = w.len() as f64;
+        track[2] = (w.iter().map(|s| s.x_egr - s.x_ref).sum::<f64>() / n).abs();
+        track[3] = (w.iter().map(|s| s.lambda - s.lambda_ref).sum::<f64>() / n).abs();
+    }
+    let k = main_residual(class);
+    let ratio = after.iter().fold(0.0f64, |m, s| m.max(s.diag_r[k].abs())) / nu;
+    Res { injected: class, mag, diagnosed: last.diagnosis, wrong, early, t_det, t_iso, est_err, track, ratio }
+}
+
+/// Whether a fault-free run raised anything (diagnosis or any fault flag); the first such sample.
+pub fn first_alarm(tr: &[Sample]) -> Option<&Sample> {
+    tr.iter().find(|s| s.diagnosis != Class::NONE || s.flags[..3].iter().any(|f| *f) || s.diag_flags.iter().any(|f| *f))
+}
+
+/// The `q` quantile of the non-NaN values (NaN if none).
+pub fn quantile(v: &[f64], q: f64) -> f64 {
+    let mut v: Vec<f64> = v.iter().copied().filter(|x| !x.is_nan()).collect();
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
