@@ -60,6 +60,21 @@ fn main() -> Result<(), String> {
         }
     }
 
+    // Tracking baseline: the same drive without fault.
+    let mut base: Vec<Res> = vec![];
+    for alg in &algs {
+        for &n in grid_n {
+            for &d in grid_d {
+                for t0 in onsets {
+                    seed += 1;
+                    base.push(run_case(*alg, n, d, Class::NONE, 0.0, t0, seed)?);
+                }
+            }
+        }
+    }
+    if let Some(r) = base.iter().find(|r| r.diagnosed != Class::NONE || r.early || r.wrong) {
+        println!("false alarm in a baseline run: {r:?}");
+    }
     // Fault-free runs: thesis profile and fast cycle, with and without noise.
     let mut nf_runs = 0;
     let mut nf_alarms = 0;
@@ -119,9 +134,9 @@ fn main() -> Result<(), String> {
         println!();
     }
     println!(
-        "\n| class | runs | correct % | wrong-class % | false alarm before onset % | detection p50/p95/max s | isolation p50/p95/max s | estimate error p50/max % | fault/threshold min | max |x_egr − x^d| p95 | max |λ_O − λ^d| p95 |"
+        "\n| class | runs | correct % | wrong-class % | false alarm before onset % | detection p50/p95/max s | isolation p50/p95/max s | estimate error p50/max % | fault/threshold min | after isolation + 3 s: max abs(x_egr − x^d) p95/max | max abs(λ_O − λ^d) p95/max | steady (last 3 s mean) abs(x_egr − x^d) p95/max | steady abs(λ_O − λ^d) p95/max |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let total = res.len() as f64;
     for (class, _) in CASES {
         let rs: Vec<&Res> = res.iter().filter(|r| r.injected == class).collect();
@@ -156,6 +171,19 @@ fn main() -> Result<(), String> {
             pct(&tr[3], 1.0),
         );
     }
+    let tb: Vec<Vec<f64>> = (0..4).map(|k| base.iter().map(|r| r.track[k]).collect()).collect();
+    println!(
+        "| fault-free baseline (same drive, from 3 s after the onset time) | {} | | | | | | | | {:.4}/{:.4} | {:.3}/{:.3} | {:.4}/{:.4} | {:.3}/{:.3} |",
+        base.len(),
+        pct(&tb[0], 0.95),
+        pct(&tb[0], 1.0),
+        pct(&tb[1], 0.95),
+        pct(&tb[1], 1.0),
+        pct(&tb[2], 0.95),
+        pct(&tb[2], 1.0),
+        pct(&tb[3], 0.95),
+        pct(&tb[3], 1.0)
+    );
     let correct = res.iter().filter(|r| r.diagnosed == r.injected).count() as f64;
     let wrong = res.iter().filter(|r| r.wrong).count() as f64;
     println!(

@@ -110,7 +110,13 @@ pub fn evaluate(tr: &[Sample], class: Class, mag: f64, t0: f64, nu: f64) -> Res 
     let after: Vec<&Sample> = tr.iter().filter(|s| s.t >= t0 - 1e-9).collect();
     let early = tr.iter().any(|s| s.t < t0 - 1e-9 && s.diagnosis != Class::NONE);
     let t_det = after.iter().find(|s| s.diagnosis != Class::NONE).map_or(f64::NAN, |s| s.t - t0);
-    let t_iso = after.iter().find(|s| s.diagnosis == class).map_or(f64::NAN, |s| s.t - t0);
+    // A fault-free run (class NONE, the tracking baseline of the same drive) counts as isolated
+    // at the onset.
+    let t_iso = if class == Class::NONE {
+        0.0
+    } else {
+        after.iter().find(|s| s.diagnosis == class).map_or(f64::NAN, |s| s.t - t0)
+    };
     let wrong = after.iter().any(|s| {
         (s.diagnosis.is_specific() && s.diagnosis != class)
             || (s.flags[0] && class != Class::EGR_FLOW)

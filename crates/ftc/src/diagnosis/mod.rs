@@ -216,7 +216,7 @@ impl PathTest {
         let s = self.scores(sigma, m, excluded);
         let (best, sb) =
             s[..m].iter().enumerate().fold((0, f64::INFINITY), |a, (i, v)| if *v < a.1 { (i, *v) } else { a });
-        if !(sb <= t.fit_accept) {
+        if sb.is_nan() || sb > t.fit_accept {
             return None;
         }
         let n_ind = f64::from(self.n) * h / (2.0 * t.tau);
@@ -416,8 +416,8 @@ impl Diagnoser {
         }
         let latched = self.sensor.is_specific() || self.path.iter().any(|c| c.is_specific());
         if self.active {
-            for i in 0..N_RES {
-                self.seen[i] |= alarm[i];
+            for (seen, a) in self.seen.iter_mut().zip(alarm) {
+                *seen |= a;
             }
             self.idle_time = if idle { self.idle_time + h } else { 0.0 };
             if self.idle_time >= t.clear && !latched {
@@ -515,8 +515,14 @@ impl Diagnoser {
                     if self.path[k].is_specific() || !s[3 + k] {
                         continue;
                     }
-                    // The other path must be quiet or already explained.
-                    if s[3 + (1 - k)] && !self.path[1 - k].is_specific() {
+                    // The other path must be quiet or already explained, and the residuals a
+                    // sensor fault would also raise show no evidence building up (a p_em bias
+                    // raises r_vgt and r_egr, not always at the same time; its r_vgt alone
+                    // looks like a VGT flow fault).
+                    let o = 3 + (1 - k);
+                    let g = |i: usize| self.cusum[i].up.max(self.cusum[i].down) / t.alarm[i];
+                    let building = (!self.path[1 - k].is_specific() && g(o) > 0.25) || g(0) > 0.5 || g(2) > 0.5;
+                    if (s[o] && !self.path[1 - k].is_specific()) || building {
                         self.path[k] = Class::UNKNOWN;
                         continue;
                     }
@@ -555,8 +561,11 @@ impl Diagnoser {
         }
         let sens = self.res.sens;
         let b_now = match self.sensor {
-            // r_comp = f_c(ω, p_im) − f_c(ω, p_im + b) ≈ −b ∂f_c/∂p_im.
-            Class::SENSOR_P_IM if sens[0].abs() > 1e-12 => -r[0] / sens[0],
+            // r_comp ≈ −b ∂f_c/∂p_im and r_egr ≈ b ∂(W_ei − W_egr,nom)/∂p_im: least squares
+            // over both (the compressor map can be flat in p_im, the cylinder flow is not).
+            Class::SENSOR_P_IM if sens[0] * sens[0] + sens[3] * sens[3] > 1e-24 => {
+                (r[3] * sens[3] - r[0] * sens[0]) / (sens[0] * sens[0] + sens[3] * sens[3])
+            }
             // r_vgt = W_t − W_t,nom(p_em + b) ≈ −b ∂W_t,nom/∂p_em.
             Class::SENSOR_P_EM if sens[2].abs() > 1e-12 => -r[4] / sens[2],
             Class::SENSOR_W_C => r[0],
@@ -575,7 +584,7 @@ impl Diagnoser {
             self.sensor
         } else if !self.active {
             Class::NONE
-        } else if self.path.iter().any(|c| *c == Class::UNKNOWN) {
+        } else if self.path.contains(&Class::UNKNOWN) {
             Class::UNKNOWN
         } else if self.last.is_specific() {
             self.last

@@ -57,6 +57,8 @@ pub struct Point {
     pub dpsi_dpem: f64,
     /// ∂W_t,nom/∂p_em [kg/(s Pa)] (bias sensitivity).
     pub dwt_dpem: f64,
+    /// ∂(W_ei − W_egr,nom)/∂p_im [kg/(s Pa)] (bias sensitivity of r_egr).
+    pub degr_dpim: f64,
 }
 
 /// Compressor power P_c = W_c c_pa T_amb (Π_c^(1−1/γ_a) − 1)/η_c(W_c, Π_c) (K1, K6–K9).
@@ -111,6 +113,11 @@ impl Point {
         let g_egr = egr_flow_per_area(p, op.p_im, op.p_em, op.T_em);
         let g_vgt = vgt_flow_per_area(p, op.p_em, op.T_em);
         let fv = f_vgt(p, pos_vgt);
+        // ∂(W_ei − W_egr,nom)/∂p_im: the p_im-bias sensitivity of r_egr (C1–C2, E3–E5).
+        let fe = f_egr(p, pos_egr);
+        let pm2 = (op.p_im - mid[0]).max(p.p_amb);
+        let q = |pi: f64| w_ei(p, c, pi, op.n_e) - fe * egr_flow_per_area(p, pi, op.p_em, op.T_em);
+        let degr_dpim = (q(pm2 + dp) - q(pm2)) / dp;
         let pe = (op.p_em - mid[1]).max(1.001 * p.p_amb);
         let dwt_dpem = fv * (vgt_flow_per_area(p, pe + dp, op.T_em) - vgt_flow_per_area(p, pe, op.T_em)) / dp;
         Point {
@@ -132,6 +139,7 @@ impl Point {
             dwc_dpim,
             dpsi_dpem,
             dwt_dpem,
+            degr_dpim,
         }
     }
 }
@@ -147,8 +155,8 @@ pub struct Interval {
     pub w_t: f64,
     /// Mean nominal EGR flow, per-area function, nominal turbine flow, per-area function.
     pub nom: [f64; 4],
-    /// Mean bias sensitivities ∂f_c/∂p_im, ∂W_t,pow/∂p_em, ∂W_t,nom/∂p_em.
-    pub sens: [f64; 3],
+    /// Mean bias sensitivities ∂f_c/∂p_im, ∂W_t,pow/∂p_em, ∂W_t,nom/∂p_em, ∂(W_ei − W_egr,nom)/∂p_im.
+    pub sens: [f64; 4],
 }
 
 /// The interval equations between samples `a` (t_{k−1}) and `b` (t_k), `h` = t_k − t_{k−1}.
@@ -174,7 +182,7 @@ pub fn interval(p: &Params, c: &ModelConsts, a: &Point, b: &Point, h: f64) -> In
         w_t,
         nom: [w_egr_nom, m(|q| q.g_egr), w_t_nom, m(|q| q.g_vgt)],
         // ∂W_t,pow/∂p_em = −W_t,pow ψ_t'/ψ_t.
-        sens: [m(|q| q.dwc_dpim), -w_t_pow * m(|q| q.dpsi_dpem) / psi, m(|q| q.dwt_dpem)],
+        sens: [m(|q| q.dwc_dpim), -w_t_pow * m(|q| q.dpsi_dpem) / psi, m(|q| q.dwt_dpem), m(|q| q.degr_dpim)],
     }
 }
 
@@ -185,8 +193,8 @@ pub struct Residuals {
     pub r: [f64; N_RES],
     /// Filtered W_egr (D1), W_t (D1 + D2), W_egr,nom, g_egr, W_t,nom, g_vgt.
     pub flows: [f64; 6],
-    /// Filtered sensitivities (∂f_c/∂p_im, ∂W_t,pow/∂p_em, ∂W_t,nom/∂p_em).
-    pub sens: [f64; 3],
+    /// Filtered sensitivities (∂f_c/∂p_im, ∂W_t,pow/∂p_em, ∂W_t,nom/∂p_em, ∂(W_ei − W_egr,nom)/∂p_im).
+    pub sens: [f64; 4],
     /// Previous sample.
     pub prev: Point,
     /// Whether `prev` holds a sample.
@@ -216,10 +224,10 @@ impl Residuals {
         }
         let al = if first { 1.0 } else { al };
         let fl = [iv.w_egr, iv.w_t, iv.nom[0], iv.nom[1], iv.nom[2], iv.nom[3]];
-        for i in 0..6 {
-            self.flows[i] += al * (fl[i] - self.flows[i]);
+        for (y, x) in self.flows.iter_mut().zip(fl) {
+            *y += al * (x - *y);
         }
-        for i in 0..3 {
+        for i in 0..4 {
             self.sens[i] += al * (iv.sens[i] - self.sens[i]);
         }
     }
@@ -246,6 +254,7 @@ impl Residuals {
             p.dwc_dpim,
             p.dpsi_dpem,
             p.dwt_dpem,
+            p.degr_dpim,
         ];
         if !self.r.iter().chain(&self.flows).chain(&self.sens).chain(&pv).all(|v| v.is_finite()) {
             return Err("a diagnosis residual is not finite".to_string());

@@ -44,8 +44,8 @@ fn run(faults: Faults, dur: f64, cmd: impl Fn(f64) -> (f64, f64)) -> Run {
         let o = *d.update(&pp, &consts, &op, egr.position(), uv, &tune, h);
         egr.step(ue, h);
         if t > 1.0 {
-            for i in 0..N_RES {
-                max_r[i] = max_r[i].max(o.r[i].abs());
+            for (m, r) in max_r.iter_mut().zip(o.r) {
+                *m = m.max(r.abs());
             }
         }
         if classes.last().is_none_or(|c: &(f64, Class)| c.1 != o.class) {
