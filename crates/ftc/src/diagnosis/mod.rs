@@ -402,7 +402,7 @@ impl Diagnoser {
             Class::SENSOR_P_EM => [0.0, 0.5 * b],
             _ => [0.0; 2],
         };
-        let pt = Point::new(plant, consts, op, pos_egr, pos_vgt, mid);
+        let pt = Point::new(plant, consts, op, pos_egr, pos_vgt, mid, self.active);
         self.res.update(plant, consts, pt, h, t.tau);
         self.vgt.step(u_vgt_cmd, h);
         let r = self.res.r;
@@ -563,11 +563,11 @@ impl Diagnoser {
         let b_now = match self.sensor {
             // r_comp ≈ −b ∂f_c/∂p_im and r_egr ≈ b ∂(W_ei − W_egr,nom)/∂p_im: least squares
             // over both (the compressor map can be flat in p_im, the cylinder flow is not).
-            Class::SENSOR_P_IM if sens[0] * sens[0] + sens[3] * sens[3] > 1e-24 => {
-                (r[3] * sens[3] - r[0] * sens[0]) / (sens[0] * sens[0] + sens[3] * sens[3])
+            Class::SENSOR_P_IM if sens[0] * sens[0] + sens[2] * sens[2] > 1e-24 => {
+                (r[3] * sens[2] - r[0] * sens[0]) / (sens[0] * sens[0] + sens[2] * sens[2])
             }
             // r_vgt = W_t − W_t,nom(p_em + b) ≈ −b ∂W_t,nom/∂p_em.
-            Class::SENSOR_P_EM if sens[2].abs() > 1e-12 => -r[4] / sens[2],
+            Class::SENSOR_P_EM if sens[1].abs() > 1e-12 => -r[4] / sens[1],
             Class::SENSOR_W_C => r[0],
             _ => 0.0,
         };

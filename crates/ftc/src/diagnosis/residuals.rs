@@ -53,8 +53,6 @@ pub struct Point {
     pub g_vgt: f64,
     /// ∂f_c/∂p_im [kg/(s Pa)] (bias sensitivity).
     pub dwc_dpim: f64,
-    /// ∂ψ_t/∂p_em [J/(kg Pa)] (bias sensitivity).
-    pub dpsi_dpem: f64,
     /// ∂W_t,nom/∂p_em [kg/(s Pa)] (bias sensitivity).
     pub dwt_dpem: f64,
     /// ∂(W_ei − W_egr,nom)/∂p_im [kg/(s Pa)] (bias sensitivity of r_egr).
@@ -103,41 +101,64 @@ impl Point {
     /// The quantities at measurements `op` with the acting positions `pos_egr`, `pos_vgt`.
     /// `mid` = (p_im, p_em) offsets at which the bias sensitivities are evaluated (half the
     /// current bias estimate: the secant slope between the true and the measured value).
-    pub fn new(p: &Params, c: &ModelConsts, op: &Operating, pos_egr: f64, pos_vgt: f64, mid: [f64; 2]) -> Self {
+    ///
+    /// The bias sensitivities are evaluated only with `with_sens` (during a diagnosis episode:
+    /// they serve the bias estimates only), else 0.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        p: &Params,
+        c: &ModelConsts,
+        op: &Operating,
+        pos_egr: f64,
+        pos_vgt: f64,
+        mid: [f64; 2],
+        with_sens: bool,
+    ) -> Self {
         let w_c_map = compressor_flow(p, op.omega_t, op.p_im);
-        let dp = 100.0;
-        let pm = (op.p_im - mid[0]).max(p.p_amb);
-        let dwc_dpim = (compressor_flow(p, op.omega_t, pm + dp) - compressor_flow(p, op.omega_t, pm)) / dp;
         let psi_t = turbine_work(p, c, op.omega_t, op.T_em, op.p_em);
-        let dpsi_dpem = (turbine_work(p, c, op.omega_t, op.T_em, op.p_em + dp) - psi_t) / dp;
         let g_egr = egr_flow_per_area(p, op.p_im, op.p_em, op.T_em);
         let g_vgt = vgt_flow_per_area(p, op.p_em, op.T_em);
         let fv = f_vgt(p, pos_vgt);
-        // ∂(W_ei − W_egr,nom)/∂p_im: the p_im-bias sensitivity of r_egr (C1–C2, E3–E5).
         let fe = f_egr(p, pos_egr);
-        let pm2 = (op.p_im - mid[0]).max(p.p_amb);
-        let q = |pi: f64| w_ei(p, c, pi, op.n_e) - fe * egr_flow_per_area(p, pi, op.p_em, op.T_em);
-        let degr_dpim = (q(pm2 + dp) - q(pm2)) / dp;
-        let pe = (op.p_em - mid[1]).max(1.001 * p.p_amb);
-        let dwt_dpem = fv * (vgt_flow_per_area(p, pe + dp, op.T_em) - vgt_flow_per_area(p, pe, op.T_em)) / dp;
+        let w_ei0 = w_ei(p, c, op.p_im, op.n_e);
+        let (mut dwc_dpim, mut dwt_dpem, mut degr_dpim) = (0.0, 0.0, 0.0);
+        if with_sens {
+            let dp = 100.0;
+            // At the measured value minus half the bias estimate (the secant slope); the base
+            // values are reused when that offset is 0.
+            let pm = (op.p_im - mid[0]).max(p.p_amb);
+            let pe = (op.p_em - mid[1]).max(1.001 * p.p_amb);
+            let (wc_b, q_b, g_b) = if mid == [0.0; 2] {
+                (w_c_map, w_ei0 - fe * g_egr, g_vgt)
+            } else {
+                (
+                    compressor_flow(p, op.omega_t, pm),
+                    w_ei(p, c, pm, op.n_e) - fe * egr_flow_per_area(p, pm, op.p_em, op.T_em),
+                    vgt_flow_per_area(p, pe, op.T_em),
+                )
+            };
+            dwc_dpim = (compressor_flow(p, op.omega_t, pm + dp) - wc_b) / dp;
+            // ∂(W_ei − W_egr,nom)/∂p_im: the p_im-bias sensitivity of r_egr (C1–C2, E3–E5).
+            degr_dpim = (w_ei(p, c, pm + dp, op.n_e) - fe * egr_flow_per_area(p, pm + dp, op.p_em, op.T_em) - q_b) / dp;
+            dwt_dpem = fv * (vgt_flow_per_area(p, pe + dp, op.T_em) - g_b) / dp;
+        }
         Point {
             p_im: op.p_im,
             p_em: op.p_em,
             w2: op.omega_t * op.omega_t,
             w_c: op.W_c,
             w_c_map,
-            w_ei: w_ei(p, c, op.p_im, op.n_e),
+            w_ei: w_ei0,
             w_f: w_f(c, op.u_delta, op.n_e),
             k2: p.R_e * op.T_em / p.V_em,
             p_c: compressor_power(p, c, op.W_c, op.p_im),
             p_c_map: compressor_power(p, c, w_c_map, op.p_im),
             psi_t,
-            w_egr_nom: f_egr(p, pos_egr) * g_egr,
+            w_egr_nom: fe * g_egr,
             g_egr,
             w_t_nom: fv * g_vgt,
             g_vgt,
             dwc_dpim,
-            dpsi_dpem,
             dwt_dpem,
             degr_dpim,
         }
@@ -155,8 +176,8 @@ pub struct Interval {
     pub w_t: f64,
     /// Mean nominal EGR flow, per-area function, nominal turbine flow, per-area function.
     pub nom: [f64; 4],
-    /// Mean bias sensitivities ∂f_c/∂p_im, ∂W_t,pow/∂p_em, ∂W_t,nom/∂p_em, ∂(W_ei − W_egr,nom)/∂p_im.
-    pub sens: [f64; 4],
+    /// Mean bias sensitivities ∂f_c/∂p_im, ∂W_t,nom/∂p_em, ∂(W_ei − W_egr,nom)/∂p_im.
+    pub sens: [f64; 3],
 }
 
 /// The interval equations between samples `a` (t_{k−1}) and `b` (t_k), `h` = t_k − t_{k−1}.
@@ -181,8 +202,7 @@ pub fn interval(p: &Params, c: &ModelConsts, a: &Point, b: &Point, h: f64) -> In
         w_egr,
         w_t,
         nom: [w_egr_nom, m(|q| q.g_egr), w_t_nom, m(|q| q.g_vgt)],
-        // ∂W_t,pow/∂p_em = −W_t,pow ψ_t'/ψ_t.
-        sens: [m(|q| q.dwc_dpim), -w_t_pow * m(|q| q.dpsi_dpem) / psi, m(|q| q.dwt_dpem), m(|q| q.degr_dpim)],
+        sens: [m(|q| q.dwc_dpim), m(|q| q.dwt_dpem), m(|q| q.degr_dpim)],
     }
 }
 
@@ -193,8 +213,8 @@ pub struct Residuals {
     pub r: [f64; N_RES],
     /// Filtered W_egr (D1), W_t (D1 + D2), W_egr,nom, g_egr, W_t,nom, g_vgt.
     pub flows: [f64; 6],
-    /// Filtered sensitivities (∂f_c/∂p_im, ∂W_t,pow/∂p_em, ∂W_t,nom/∂p_em, ∂(W_ei − W_egr,nom)/∂p_im).
-    pub sens: [f64; 4],
+    /// Sensitivities of the last interval (∂f_c/∂p_im, ∂W_t,nom/∂p_em, ∂(W_ei − W_egr,nom)/∂p_im).
+    pub sens: [f64; 3],
     /// Previous sample.
     pub prev: Point,
     /// Whether `prev` holds a sample.
@@ -227,9 +247,8 @@ impl Residuals {
         for (y, x) in self.flows.iter_mut().zip(fl) {
             *y += al * (x - *y);
         }
-        for i in 0..4 {
-            self.sens[i] += al * (iv.sens[i] - self.sens[i]);
-        }
+        // The sensitivities vary slowly and only scale the bias estimates (averaged there).
+        self.sens = iv.sens;
     }
 
     /// All values finite.
@@ -252,7 +271,6 @@ impl Residuals {
             p.w_t_nom,
             p.g_vgt,
             p.dwc_dpim,
-            p.dpsi_dpem,
             p.dwt_dpem,
             p.degr_dpim,
         ];
