@@ -247,7 +247,14 @@ impl Controller {
         p.validate()?;
         check_plant(&plant)?;
         // Before the first sample the smoke limit does not restrict (the largest admissible fuel).
-        let out = Output { u_egr: p.u_egr_start, u_vgt: p.u_vgt_start, u_delta_max: 250.0, ..Output::default() };
+        let out = Output {
+            u_egr: p.u_egr_start,
+            u_vgt: p.u_vgt_start,
+            u_delta_max: 250.0,
+            // The FMU Enumeration value of NONE (Enumerations start at 1).
+            diagnosis_code: Class::NONE.code() + 1,
+            ..Output::default()
+        };
         let replica = EgrReplica::new(&plant, p.u_egr_start, p.sample_period)?;
         let diag = Diagnoser::new(&plant, p.u_vgt_start, p.sample_period)?;
         Ok(Controller {
@@ -293,6 +300,12 @@ impl Controller {
         self.det.check()?;
         self.diag.check(&self.plant, self.p.sample_period, &self.p.diag_tuning())?;
         self.check_finite()?;
+        if self.out.diagnosis_code != self.out.diagnosis.code() + 1 {
+            return Err(format!(
+                "diagnosis_code {} does not match diagnosis {:?}",
+                self.out.diagnosis_code, self.out.diagnosis
+            ));
+        }
         for d in self.delta {
             if !(self.p.delta_min..=self.p.delta_max).contains(&d) {
                 return Err(format!(
