@@ -1,5 +1,5 @@
 """Envelope benchmark (issue 9): the full grid on the pure-Rust closed loop
-(`cargo run --release -p ftc --example envelope`: operating points x plant starts x algorithms,
+(`cargo run --release -p ftc-design --example envelope`: operating points x plant starts x algorithms,
 convergence time, settled u_egr peak-to-peak, false alarms, lambda_O min on the fast cycle) and a
 subset through fmpy with the packaged FMUs (fmus/*.fmu).
 

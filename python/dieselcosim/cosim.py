@@ -22,7 +22,7 @@ the previous sample's u_delta_max (the fuel being injected when it samples).
 
 Drives: a DriveProfile (the registry of `profiles`: `thesis`, `fast`, ...), (duration, n_e,
 u_delta) segments, or any object with `at(t)`, `duration` and `starts()` such as
-`FastCycle(seed)`, the seeded fast transient cycle that is, bit for bit, `ftc::sim::FastCycle`
+`FastCycle(seed)`, the seeded fast transient cycle that is, bit for bit, `ftc_design::sim::FastCycle`
 of the Rust crate (the `fast` profile).
 """
 

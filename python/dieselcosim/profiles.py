@@ -6,7 +6,7 @@ on). After the last breakpoint the last values hold.
 
 Named profiles come from a registry: `thesis` (the thesis's nine 20 s segments), `fast` (the
 seeded fast transient cycle `FastCycle`: 5 s at the start point, then a new target every 1-3 s,
-half of them reached by a ramp; bit for bit the cycle of `ftc::sim::FastCycle` in the Rust crate)
+half of them reached by a ramp; bit for bit the cycle of `ftc_design::sim::FastCycle` in the Rust crate)
 and whatever is added with
 `register_profile` or by an installed package's entry point in the group
 `dieselcosim.profiles` (the hooks for `whtc`). `get_profile` also accepts a CSV file with a header
@@ -134,7 +134,7 @@ _M64 = (1 << 64) - 1
 
 class Rng:
     """SplitMix64 (Steele, Lea, Flood, "Fast splittable pseudorandom number generators",
-    OOPSLA 2014), identical to `ftc::sim::Rng`."""
+    OOPSLA 2014), identical to `ftc_design::sim::Rng`."""
 
     def __init__(self, seed: int) -> None:
         self.s = (seed ^ 0x5DEECE66D1CE4E5B) & _M64
@@ -161,7 +161,7 @@ def _rust_round(x: float) -> float:
 class FastCycle:
     """Seeded fast transient cycle over n_e 1000-2000 rpm, u_delta 50-210 mg/cycle: 5 s at
     `start`, then a new target every 1-3 s, half of them reached by a linear ramp over 40-100 %
-    of the segment (same construction, generator and arithmetic as `ftc::sim::FastCycle`).
+    of the segment (same construction, generator and arithmetic as `ftc_design::sim::FastCycle`).
     It stands in for the WHTC (UN ECE Regulation No. 49, Annex 4), whose normalised table is
     not in the repository. `segments` are (t0, from, to, ramp)."""
 

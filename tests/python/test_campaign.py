@@ -319,7 +319,7 @@ def test_profiles():
     assert ne[1999] == 1500.0 and ud[1999] == 120.0 and ud[2000] == 160.0 and ne[17999] == 1200.0
     f1, f2, f3 = fast_profile(3, 60.0), fast_profile(3, 60.0), fast_profile(4, 60.0)
     assert f1 == f2 and f1 != f3 and f1.duration == 60.0
-    # The fast profile is the FastCycle (the Rust crate's ftc::sim::FastCycle): every target
+    # The fast profile is the FastCycle (the Rust crate's ftc_design::sim::FastCycle): every target
     # change a step time, 5 s at the start, then 1-3 s per target, steps and ramps.
     cyc = FastCycle(3, 60.0)
     starts = cyc.starts()

@@ -57,7 +57,7 @@ def test_convergence_from_a_far_plant_start(start, plant_fmu, ctrl_fmu):
 
 
 def test_fast_cycle_is_the_rust_cycle():
-    """The golden values of crates/ftc/tests/fast_cycle_golden.rs (ftc::sim::FastCycle), bit for
+    """The golden values of crates/ftc-design/tests/fast_cycle_golden.rs (ftc_design::sim::FastCycle), bit for
     bit, through the class and through the registry's `fast` profile."""
     from dieselcosim import get_profile
 

@@ -12,23 +12,17 @@
 #![warn(missing_docs)]
 #![allow(rustdoc::broken_intra_doc_links)]
 
-pub mod inversion;
-pub mod model;
-pub mod optimize;
-pub mod setpoint;
-#[allow(missing_docs, non_snake_case, clippy::excessive_precision, clippy::approx_constant)]
-#[rustfmt::skip]
-pub mod setpoint_table;
 pub mod adaptation;
 pub mod antiwindup;
 pub mod controller;
 pub mod fdi;
 pub mod fmu;
+pub mod inversion;
+pub mod model;
 pub mod params;
-pub mod sim;
+pub mod setpoint;
 pub mod smoke;
 pub mod sta;
-pub mod steady;
 
 pub use controller::{Controller, Measurements, Output};
 

@@ -12,11 +12,13 @@
 //!   and without sensor noise);
 //! * λ_O min on the fast cycle without and with the smoke limit.
 //!
-//! `cargo run --release -p ftc --example envelope [-- --alg CESTA_L2,PI --quick --detail]`
+//! `cargo run --release -p ftc-design --example envelope [-- --alg CESTA_L2,PI --quick --detail]`
 
 use airpath::Faults;
 use ftc::params::{Algorithm, Params};
-use ftc::sim::{Drive, FastCycle, Noise, RunConfig, Sample, convergence_time, flagged_time, run_cfg, settled_p2p};
+use ftc_design::sim::{
+    Drive, FastCycle, Noise, RunConfig, Sample, convergence_time, flagged_time, run_cfg, settled_p2p,
+};
 
 const N_E: [f64; 5] = [1000.0, 1250.0, 1500.0, 1750.0, 2000.0];
 const U_D: [f64; 5] = [50.0, 90.0, 130.0, 170.0, 210.0];
@@ -51,7 +53,7 @@ fn main() {
     let (ne, ud): (Vec<f64>, Vec<f64>) =
         if quick { (vec![1000.0, 1500.0, 2000.0], vec![50.0, 130.0, 210.0]) } else { (N_E.to_vec(), U_D.to_vec()) };
     // Random seeded extra points: (n_e, u_δ, u_egr start, u_vgt start).
-    let mut rng = ftc::sim::Rng::new(9);
+    let mut rng = ftc_design::sim::Rng::new(9);
     let extra: Vec<(f64, f64, f64, f64)> = (0..if quick { 4 } else { 12 })
         .map(|_| (rng.range(1000.0, 2000.0), rng.range(50.0, 210.0), rng.range(0.0, 80.0), rng.range(20.0, 100.0)))
         .collect();

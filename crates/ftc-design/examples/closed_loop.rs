@@ -1,10 +1,10 @@
 //! Closed-loop metrics table, algorithm × scenario (spec `controller.md` §5 metrics), on the
 //! full airpath plant at Ts = 10 ms.
 //!
-//! `cargo run --release -p ftc --example closed_loop [-- --alg CESTA_L2 --scen F1 --disc EULER --dur 180 --csv out.csv]`
+//! `cargo run --release -p ftc-design --example closed_loop [-- --alg CESTA_L2 --scen F1 --disc EULER --dur 180 --csv out.csv]`
 
 use ftc::params::{Algorithm, Discretisation, Params};
-use ftc::sim::{TABLE_HEADER, metrics, run, scenarios, table_row};
+use ftc_design::sim::{TABLE_HEADER, metrics, run, scenarios, table_row};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

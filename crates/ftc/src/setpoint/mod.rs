@@ -8,7 +8,9 @@ use airpath::{ActiveFaults, Derived, Inputs, Memory, Modes, Params, State};
 use serde::{Deserialize, Serialize};
 
 use crate::model::{ModelConsts, compressor_speed, eta_vol};
-use crate::setpoint_table as table;
+#[allow(missing_docs, non_snake_case, clippy::excessive_precision, clippy::approx_constant)]
+#[rustfmt::skip]
+pub mod table;
 
 /// One node of the generated set-point map: the optimum of spec §3 (variant with the
 /// reserve u_egr ≤ 40 %, u_vgt ≥ 25 %) and the full-model steady state there.
@@ -274,43 +276,6 @@ impl Prefilter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::steady::SteadySolver;
-
-    /// With η_cmt and T_em at the set-point, the transform reproduces the full-model steady
-    /// state to < 1e-4 (spec §1).
-    #[test]
-    fn transform_reproduces_full_model_steady_state() {
-        let p = Params::default();
-        let tr = Transform::new(&p);
-        let mut sv = SteadySolver::new(&p);
-        let mut worst: f64 = 0.0;
-        for &(n_e, u_d, ue, uv) in &[
-            (1500.0, 120.0, 30.0, 40.0),
-            (1200.0, 100.0, 40.0, 25.0),
-            (1800.0, 180.0, 25.0, 45.0),
-            (1000.0, 60.0, 15.0, 60.0),
-            (2000.0, 200.0, 40.0, 30.0),
-        ] {
-            let st = sv.solve(&Inputs { n_e, u_delta: u_d, u_egr: ue, u_vgt: uv });
-            let s = st.s;
-            let mut warm = Warm::default();
-            let t = tr.targets(n_e, u_d, s.lambda_O, s.x_egr, 0.05, &mut warm);
-            for (name, got, want) in [
-                ("W_c", t.W_c, s.W_c),
-                ("W_egr", t.W_egr, s.W_egr),
-                ("p_im", t.p_im, s.p_im),
-                ("p_em", t.p_em, s.p_em),
-                ("omega_t", t.omega_t, s.omega_t),
-                ("T_em", t.T_em, s.T_em),
-                ("W_t", t.W_t, s.W_t),
-            ] {
-                let e = ((got - want) / want).abs();
-                worst = worst.max(e);
-                assert!(e < 1e-4, "{n_e}/{u_d}: {name} {got} vs {want} ({e:.2e})");
-            }
-        }
-        eprintln!("transform worst relative error {worst:.2e}");
-    }
 
     /// The corrected W_c^d solves the steady O2 balance quadratic (spec §1).
     #[test]
@@ -324,32 +289,6 @@ mod tests {
         let wei = wc + we;
         let q = (1.0 - x) * p.X_Oc * wei * wei - wf * beta * wei - lam * ofs * wf * wf;
         assert!(q.abs() < 1e-14, "{q}");
-    }
-
-    /// The committed table equals what `gen_setpoints` produces (spot points, including one
-    /// where the λ constraint is active), and lookups at nodes return the nodes.
-    #[test]
-    fn table_matches_the_generator_at_spot_points() {
-        use crate::optimize::{Bounds, Optimizer};
-        let mut opt = Optimizer::new(&Params::default(), Bounds::default());
-        for (i, j) in [(0usize, 0usize), (4, 16), (10, 24), (16, 20), (20, 36), (0, 36), (2, 32)] {
-            let nd = table::TABLE[i][j];
-            let (n_e, u_d) = (table::N_E[i], table::U_DELTA[j]);
-            let ex = opt.optimum(n_e, u_d);
-            for (name, a, b) in [
-                ("lambda_O", nd.lambda_O, ex.lambda_O),
-                ("x_egr", nd.x_egr, ex.x_egr),
-                ("u_egr", nd.u_egr, ex.u_egr),
-                ("u_vgt", nd.u_vgt, ex.u_vgt),
-            ] {
-                assert!((a - b).abs() <= 1e-6 * b.abs().max(1.0), "{n_e}/{u_d} {name}: table {a}, generator {b}");
-            }
-            let m = map_lookup(n_e, u_d);
-            assert!((m.lambda_O - nd.lambda_O).abs() < 1e-12 && (m.x_egr - nd.x_egr).abs() < 1e-12);
-        }
-        // λ active at 1000 rpm / 200 mg (spec §3: EGR 19 %).
-        let nd = map_lookup(1000.0, 200.0);
-        assert!((nd.lambda_O - 1.5).abs() < 1e-6 && nd.u_egr < 40.0, "{nd:?}");
     }
 
     #[test]

@@ -2,8 +2,8 @@
 //! drive profile and scenarios of §4), with the default (recommended) design: CESTA_L2 with a
 //! boundary layer, and ISM_ADAPTIVE. Each 180 s run takes ≈ 0.2 s in release.
 
-use ftc::sim::{Metrics, metrics, run, scenarios};
 use ftc::{Algorithm, Params};
+use ftc_design::sim::{Metrics, metrics, run, scenarios};
 
 fn go(alg: Algorithm, scen: &str) -> Metrics {
     let sc = scenarios().into_iter().find(|s| s.name == scen).unwrap();

@@ -1,13 +1,13 @@
 //! Cost of one `Controller::step` (ns), per algorithm, on recorded closed-loop measurements.
 //!
-//! `cargo run --release -p ftc --example step_cost`
+//! `cargo run --release -p ftc-design --example step_cost`
 
 use std::hint::black_box;
 use std::time::Instant;
 
 use airpath::{Inputs, Plant};
-use ftc::sim::profile_at;
 use ftc::{Algorithm, Controller, Measurements, Params};
+use ftc_design::sim::profile_at;
 
 fn main() {
     // Record measurements of a closed-loop run (CESTA_L2) first.

@@ -6,9 +6,9 @@
 use airpath::{Faults, Inputs, Plant};
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{Controller, Measurements};
-use crate::params::Params;
-use crate::setpoint::map_lookup;
+use ftc::controller::{Controller, Measurements};
+use ftc::params::Params;
+use ftc::setpoint::map_lookup;
 
 /// Drive profile of spec §4: 20 s segments (n_e [rpm], u_δ [mg/cycle]).
 pub const PROFILE: [(f64, f64); 9] = [

@@ -1,8 +1,8 @@
-//! The seeded fast cycle is one cycle in both languages: `ftc::sim::FastCycle` and the Python
+//! The seeded fast cycle is one cycle in both languages: `ftc_design::sim::FastCycle` and the Python
 //! `dieselcosim.profiles.FastCycle` (the campaign's `fast` profile) must give these same values,
 //! bit for bit (`tests/python/test_drive_cycle.py` checks the Python side against them).
 
-use ftc::sim::FastCycle;
+use ftc_design::sim::FastCycle;
 
 #[test]
 fn fast_cycle_2024_matches_the_python_golden_values() {

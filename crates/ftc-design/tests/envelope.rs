@@ -1,11 +1,13 @@
 //! Issue 9 on the pure-Rust closed loop (controller + full airpath plant, Ts = 10 ms): large
 //! signals from plant starts away from the set-point, no limit cycle at constant operating
 //! points, no false alarm on the seeded fast cycle (with sensor noise), and the smoke limit.
-//! The full table is `cargo run --release -p ftc --example envelope`.
+//! The full table is `cargo run --release -p ftc-design --example envelope`.
 
 use airpath::Faults;
-use ftc::sim::{Drive, FastCycle, Noise, RunConfig, Sample, convergence_time, flagged_time, run_cfg, settled_p2p};
 use ftc::{Algorithm, Params};
+use ftc_design::sim::{
+    Drive, FastCycle, Noise, RunConfig, Sample, convergence_time, flagged_time, run_cfg, settled_p2p,
+};
 
 const ALGS: [Algorithm; 3] = [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE, Algorithm::VGSTA];
 const OPS: [(f64, f64); 5] = [(1000.0, 50.0), (1000.0, 210.0), (1500.0, 130.0), (2000.0, 50.0), (2000.0, 210.0)];

@@ -9,8 +9,8 @@
 
 use airpath::{Inputs, Params};
 
-use crate::setpoint::SetpointNode;
 use crate::steady::SteadySolver;
+use ftc::setpoint::SetpointNode;
 
 /// Bounds of the optimisation.
 #[derive(Clone, Copy, Debug)]
