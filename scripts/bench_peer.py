@@ -4,7 +4,7 @@ run. Measured, not asserted; run by hand after `cargo xtask fmu`:
 
     .venv/bin/python scripts/bench_peer.py [--reps N]
 
-Workloads (spec §6.1 case 1 operating point, steady state at VGT 75 %):
+Workloads (the first published VGT step test of docs/plant-model.md#published-vgt-step-tests: operating point, steady state at VGT 75 %):
   (a) held inputs: the VGT step 75 -> 65 % at t = 0, then 10 s in one call (one fmi2DoStep;
       one solve_ivp per dead-time segment);
   (b) co-simulation: 500 steps of 10 ms with all four inputs changing at every step (smooth

@@ -1,7 +1,7 @@
 """Closed-loop part of the main job: every algorithm of AirPathFTC.fmu on the thesis scenarios
-F0-F4 (spec controller.md §4) with DieselAirPath.fmu, under fmpy co-simulation at 10 ms.
+F0-F4 (docs/controller.md#evaluation-scenarios) with DieselAirPath.fmu, under fmpy co-simulation at 10 ms.
 
-Writes <out>/closed_loop_metrics.md and .csv (the spec §5 metrics, algorithm x scenario),
+Writes <out>/closed_loop_metrics.md and .csv (the metrics of docs/controller.md#evaluation-metrics, algorithm x scenario),
 <out>/closed_loop_<scenario>.png (thesis-style figures: W_c and p_em against their set-points,
 u_egr and u_vgt, fault estimates against the injected faults) and
 <out>/closed_loop_<scenario>_<algorithm>.csv for the figure's algorithms, and

@@ -1,8 +1,8 @@
-"""Main job: the two published VGT step tests (Wahlström & Eriksson 2011, spec §6.1) and an
+"""Main job: the two published VGT step tests (Wahlström & Eriksson 2011; docs/plant-model.md#published-vgt-step-tests) and an
 open-loop fault-injection run of DieselAirPath.fmu, through fmpy.
 
 Writes <out>/plant_step_tests.png, <out>/plant_step_tests.csv, <out>/plant_fault_run.png and
-<out>/plant_fault_run.csv, and prints the spec §6.1 checkpoints next to the FMU's values.
+<out>/plant_fault_run.csv, and prints the published checkpoints (docs/plant-model.md#published-vgt-step-tests) next to the FMU's values.
 """
 
 import argparse
@@ -50,7 +50,7 @@ def main():
         prof = [(0.0, dict(n_e=1500.0, u_delta=110.0, u_egr=80.0, u_vgt=before)), (1.0, dict(u_vgt=after))]
         runs[name] = plant_run(prof, 8.0, SIGNALS)
 
-    print("W_c checkpoints, spec §6.1 vs DieselAirPath.fmu (10 ms communication step, h_max = 1 ms):")
+    print("W_c checkpoints, published vs DieselAirPath.fmu (10 ms communication step, h_max = 1 ms):")
     worst = 0.0
     for name, ref in CHECK_WC.items():
         r = runs[name]
@@ -59,7 +59,7 @@ def main():
             k = int(round(t / 0.01))
             rel = abs(r["W_c"][k] - wref) / abs(wref)
             worst = max(worst, rel)
-            print(f"    t = {t:4.2f} s  spec {wref:.7f}  FMU {r['W_c'][k]:.7f}  rel. diff {rel:.1e}")
+            print(f"    t = {t:4.2f} s  published {wref:.7f}  FMU {r['W_c'][k]:.7f}  rel. diff {rel:.1e}")
     print(f"  worst relative difference: {worst:.2e}")
 
     fig, axes = plt.subplots(4, 2, figsize=(11, 11), sharex=True)
@@ -72,7 +72,7 @@ def main():
                 ax.plot(r["t"], r["p_em"] * scale, label="p_em")
                 ax.legend()
             if sig == "W_c":
-                ax.plot(CHECK_T, CHECK_WC[name], "o", mfc="none", label="spec §6.1 checkpoints")
+                ax.plot(CHECK_T, CHECK_WC[name], "o", mfc="none", label="published checkpoints")
                 ax.legend()
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)

@@ -28,7 +28,7 @@ def ctrl_fmu():
 
 @pytest.fixture(scope="session")
 def closed_loop_runs(plant_fmu, ctrl_fmu):
-    """Every algorithm on every thesis scenario F0-F4 (spec §4), under fmpy co-simulation of the
+    """Every algorithm on every thesis scenario F0-F4 (docs/controller.md#evaluation-scenarios), under fmpy co-simulation of the
     two packaged FMUs at a 10 ms communication step; computed once per test session."""
     from dieselcosim.cosim import ALGORITHMS, SCENARIOS, closed_loop, metrics
     runs = {}

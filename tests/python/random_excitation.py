@@ -10,8 +10,8 @@ episode the inputs jump or ramp to random values of the envelope (n_e 500-2000 r
 1-250 mg/cycle, u_egr 0-100 %, u_vgt 20-100 %) after random holds, and tunable fault parameters
 are changed at random instants. After every communication step every Real output must be
 finite, and the states within the physical limits (p_im in [0.5, 10] p_amb, p_em in [0.5, 20]
-p_amb, X_Oim and X_Oem in [0, 1], omega_t in [100, 200000] rpm, the integrator limits of spec
-table 1.2); every call must return fmi2OK. Prints a JSON summary.
+p_amb, X_Oim and X_Oem in [0, 1], omega_t in [100, 200000] rpm, the integrator limits of
+docs/plant-model.md#states); every call must return fmi2OK. Prints a JSON summary.
 """
 
 from __future__ import annotations

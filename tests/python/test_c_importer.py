@@ -13,7 +13,7 @@ from dieselcosim import plant_run
 from fmu_tools import (GENERIC_FMUS, compile_importer, fmu_path, parse_outputs, require_tool,
                        run_importer, scenario_args, summary_counts, unpacked)
 
-# The plant scenario: spec §6.1 case 2 and its VGT step 30 -> 25 % at t = 1 s.
+# The plant scenario: the second published VGT step test (docs/plant-model.md#published-vgt-step-tests) and its VGT step 30 -> 25 % at t = 1 s.
 CASE2 = dict(n_e=1500.0, u_delta=110.0, u_egr=80.0, u_vgt=30.0)
 STEP_AT = {100: dict(u_vgt=25.0)}
 N_STEPS = 200

@@ -111,7 +111,7 @@ fn solver_run(solver: i32, work: Work) -> (f64, f64, f64) {
 
 fn main() {
     // --- one RHS evaluation, over states of a real transient --------------------------
-    // The states of a VGT step test (case 2 of spec §6.1, 30 -> 25 % at 1 s), one every 10 ms,
+    // The states of a VGT step test (case 2 of docs/plant-model.md#published-vgt-step-tests, 30 -> 25 % at 1 s), one every 10 ms,
     // evaluated in turn, so that nothing can be hoisted out of the loop.
     let mut plant = Plant::new();
     plant.inputs.u_vgt = 30.0;

@@ -1,4 +1,4 @@
-//! Measures fmi2ExitInitializationMode (the steady-state search of spec §3.4) through the safe
+//! Measures fmi2ExitInitializationMode (the steady-state search of docs/plant-model.md#initialisation) through the safe
 //! FMI layer: for every h_max of interest, and the worst case over every model parameter at its
 //! declared bounds (`params::RANGES`).
 //!

@@ -1,4 +1,4 @@
-//! Transport delay (dead time) of a piecewise-constant input, spec §3.2.
+//! Transport delay (dead time) of a piecewise-constant input, docs/plant-model.md#transport-delays.
 //!
 //! The history stores `(t_i, u_i)` at every change of the (saturated) command. The delayed
 //! value at `t` is the `u_i` of the last entry with `t_i + τ <= t`, or `u_init` if there is
@@ -11,7 +11,7 @@ use std::collections::VecDeque;
 use serde::{Deserialize, Serialize};
 
 /// Capacity reserved at construction (and after deserialization), so that steady use does not
-/// allocate. Only the entries within one dead time are kept (spec §3.2 pruning).
+/// allocate. Only the entries within one dead time are kept (docs/plant-model.md#transport-delays pruning).
 pub const HISTORY_CAPACITY: usize = 256;
 /// Most entries a history may hold: the input changes within one dead time. With the declared
 /// dead times (at most 1 s, `params::RANGES`) this admits a change at every communication
@@ -135,7 +135,7 @@ impl TransportDelay {
     }
 
     /// Deletes the entries that can no longer be reached at times `>= t`, keeping the newest
-    /// one with `t_i + τ <= t` (spec §3.2). Never allocates.
+    /// one with `t_i + τ <= t` (docs/plant-model.md#transport-delays). Never allocates.
     pub fn prune(&mut self, t: f64) {
         while self.history.len() >= 2 && self.history[1].0 + self.tau <= t {
             self.history.pop_front();

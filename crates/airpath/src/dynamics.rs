@@ -1,10 +1,12 @@
-//! The right-hand side of the model: one pure, allocation-free evaluation of spec §2.
+//! The right-hand side of the model: one pure, allocation-free evaluation of the equations of
+//! `docs/plant-model.md#right-hand-side`.
 //!
-//! Equation labels (C1, T4, K5, D1, ...) are those of the spec, `shared/spec/plant-model.md`,
+//! Equation labels (C1, T4, K5, D1, ...) are those of `docs/plant-model.md`,
 //! which follows the authors' Simulink model `TCDI_EGR_VGT.mdl`. Thesis equation numbers refer
-//! to Chapter 4.4 of `thesis-sliding-mode-ftc-diesel-airpath.md`, which restates
+//! to Chapter 4.4 of the thesis *Sliding Mode Fault Tolerant Control of Air Path Actuators in a
+//! Turbocharged Diesel Engine*, which restates
 //! J. Wahlström and L. Eriksson, Proc. IMechE Part D 225(7), 2011. Where the thesis and the
-//! mdl disagree, the mdl (and the spec) is followed (spec §8).
+//! mdl disagree, the mdl (and `docs/plant-model.md`) is followed (docs/plant-model.md#differences-from-the-thesis).
 
 use std::f64::consts::PI;
 
@@ -20,7 +22,7 @@ pub fn sat(x: f64, lo: f64, hi: f64) -> f64 {
     x.max(lo).min(hi)
 }
 
-/// Cylinder-loop memory (spec §1.3, §3.1): the outputs of the Simulink Memory blocks
+/// Cylinder-loop memory (docs/plant-model.md#internal-states, §3.1): the outputs of the Simulink Memory blocks
 /// `x_rOld` and `T_1Old`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Memory {
@@ -37,7 +39,7 @@ impl Memory {
     }
 }
 
-/// The four exogenous inputs (spec §1.1).
+/// The four exogenous inputs (docs/plant-model.md#inputs-and-their-saturation).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Inputs {
     /// Engine speed n_e [rpm].
@@ -50,14 +52,14 @@ pub struct Inputs {
     pub u_vgt: f64,
 }
 
-/// Input saturation limits of spec table 4, rows 1–4: (lo, hi) for n_e, u_delta, u_egr, u_vgt.
+/// Input saturation limits of docs/plant-model.md#saturations, rows 1–4: (lo, hi) for n_e, u_delta, u_egr, u_vgt.
 pub const INPUT_LIMITS: [(f64, f64); 4] = [(500.0, 2000.0), (1.0, 250.0), (0.0, 100.0), (20.0, 100.0)];
 
 /// FMI names of the inputs.
 pub const INPUT_NAMES: [&str; 4] = ["n_e", "u_delta", "u_egr", "u_vgt"];
 
 impl Inputs {
-    /// The inputs saturated as in spec table 4 rows 1–4 (Cylinder/Saturation1, Cylinder/
+    /// The inputs saturated as in docs/plant-model.md#saturations, rows 1–4 (Cylinder/Saturation1, Cylinder/
     /// Saturation, EGR-system/Saturation, Turbine/Saturation).
     pub fn saturated(&self) -> Inputs {
         let l = INPUT_LIMITS;
@@ -74,7 +76,7 @@ impl Inputs {
         [self.n_e, self.u_delta, self.u_egr, self.u_vgt]
     }
 
-    /// `Err` naming the first non-finite input (spec §7: non-finite inputs are rejected).
+    /// `Err` naming the first non-finite input (docs/plant-model.md#numerical-guards: non-finite inputs are rejected).
     pub fn check_finite(&self) -> Result<(), String> {
         for (name, v) in INPUT_NAMES.iter().zip(self.to_array()) {
             if !v.is_finite() {
@@ -85,7 +87,7 @@ impl Inputs {
     }
 }
 
-/// Every algebraic signal of one evaluation (names = FMI output names, spec §1.4).
+/// Every algebraic signal of one evaluation (names = FMI output names, docs/plant-model.md#outputs).
 #[allow(non_snake_case)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Signals {
@@ -173,7 +175,7 @@ pub struct Signals {
     pub u_vgt: f64,
 }
 
-/// Mode flags (spec §1.3 and §3.1).
+/// Mode flags (docs/plant-model.md#internal-states and docs/plant-model.md#memory-semantics).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Modes {
     /// `control.u_egract`: EGR actuator dynamics on (E1, §2.6). Default true.
@@ -254,7 +256,7 @@ impl Derived {
     }
 }
 
-/// Observer of the clamps of spec table 4 (row numbers 1–34); a no-op in normal use.
+/// Observer of the clamps of docs/plant-model.md#saturations (row numbers 1–34); a no-op in normal use.
 pub(crate) trait Trace {
     fn hit(&mut self, row: usize, active: bool);
 }
@@ -274,7 +276,7 @@ struct Cylinder {
     t_1: f64,
 }
 
-/// One fixed-point iteration of the Seliger-cycle loop, T2–T7 of spec §2.2 (thesis §4.4.4.3,
+/// One fixed-point iteration of the Seliger-cycle loop, T2–T7 of docs/plant-model.md#cylinder-out-temperature (thesis §4.4.4.3,
 /// the iteration k → k+1 with the T_e-limit, x_r and T_1 saturations of the mdl).
 /// `pe_g` = Π_e^(1/γ_a), `pe_1mg` = Π_e^(1 − 1/γ_a).
 #[inline(always)]
@@ -313,7 +315,7 @@ fn cylinder_iteration<T: Trace>(
     Cylinder { t_e, x_r, t_1 }
 }
 
-/// One evaluation of spec §2 with freshly computed [`Derived`] constants.
+/// One evaluation of docs/plant-model.md#right-hand-side with freshly computed [`Derived`] constants.
 ///
 /// `x` is the (possibly unclamped) stage state, `m` the memory held over the step, `u` the
 /// **saturated** inputs ([`Inputs::saturated`]), `u_egr_delayed` / `u_vgt_delayed` the outputs
@@ -350,7 +352,7 @@ pub fn evaluate_with(
     evaluate_traced(d, modes, faults, x, m, u, u_egr_delayed, u_vgt_delayed, &mut NoTrace)
 }
 
-/// The evaluation of spec §2, reporting every clamp of table 4 to `tr`.
+/// The evaluation of docs/plant-model.md#right-hand-side, reporting every clamp of table 4 to `tr`.
 #[allow(clippy::too_many_arguments, non_snake_case)]
 #[inline(always)]
 pub(crate) fn evaluate_traced<T: Trace>(
@@ -380,7 +382,7 @@ pub(crate) fn evaluate_traced<T: Trace>(
     let W_f = d.wf_k * u_delta * n_e;
     // C4 W_eo = W_ei + W_f
     let W_eo = W_ei + W_f;
-    // C5 λ_O = W_ei X_Oim / (W_f AFs X_Oc)   (thesis 4.10, (O/F)_s = AFs·X_Oc, spec §8)
+    // C5 λ_O = W_ei X_Oim / (W_f AFs X_Oc)   (thesis 4.10, (O/F)_s = AFs·X_Oc, docs/plant-model.md#differences-from-the-thesis)
     let lambda_O = W_ei * x_oim / (W_f * d.of_s);
     // C6 X_Oe = max(0, (W_ei X_Oim − W_f AFs X_Oc) / W_eo)   (table 4 row 5)
     let x_oe_raw = (W_ei * x_oim - W_f * d.of_s) / W_eo;
@@ -635,7 +637,7 @@ pub(crate) fn evaluate_traced<T: Trace>(
 mod tests {
     use super::*;
 
-    /// Tolerance for a reference value given as a decimal string (spec §6.2): relative 1e-9,
+    /// Tolerance for a reference value given as a decimal string (docs/plant-model.md#golden-evaluations): relative 1e-9,
     /// absolute 1e-12 for zeros, widened to half a unit of the last printed digit when the
     /// reference is printed with 6 or more significant digits (it is then a rounded value).
     fn tolerance(reference: &str) -> f64 {
@@ -833,7 +835,7 @@ mod tests {
         assert!((tolerance("1e-4") / 1e-13 - 1.0).abs() < 1e-12);
     }
 
-    /// Records which rows of spec table 4 were active.
+    /// Records which rows of docs/plant-model.md#saturations were active.
     struct Hits([bool; 35]);
 
     impl Trace for Hits {
@@ -848,7 +850,7 @@ mod tests {
         State::from_vector(&nalgebra::SVector::<f64, 8>::from(v))
     }
 
-    /// Table-driven: every clamp/switch of spec table 4 (rows 5–34) is active in at least one
+    /// Table-driven: every clamp/switch of docs/plant-model.md#saturations (rows 5–34) is active in at least one
     /// of these evaluations; rows 1–4 are tested on [`Inputs::saturated`] below. Each row is
     /// asserted individually so a missing clamp names itself.
     #[test]
@@ -963,7 +965,7 @@ mod tests {
         let x_in = state([1.5e5, 20.0 * P_AMB - 1.0, 0.2, 0.1, 6000.0, 0.0, 0.0, 0.0]);
         let (dx_in, _, _) = evaluate(&p, &Modes::default(), &ActiveFaults::NONE, &x_in, &m, &u, 0.0, 20.0);
         assert!(dx_in.p_em > 0.0);
-        // X_Oim on its lower limit with a positive derivative keeps it (spec §9.4, case A).
+        // X_Oim on its lower limit with a positive derivative keeps it (docs/plant-model.md#limited-integrators, case A).
         let (dx_a, _, _) = evaluate(
             &p,
             &Modes::default(),

@@ -1,4 +1,4 @@
-//! Classical fixed-step Runge–Kutta 4 (spec §5.3–§5.4; Hairer, Nørsett & Wanner, *Solving
+//! Classical fixed-step Runge–Kutta 4 (docs/plant-model.md#integration; Hairer, Nørsett & Wanner, *Solving
 //! Ordinary Differential Equations I*, §II.1, the "classical Runge–Kutta method").
 
 use nalgebra::SVector;
@@ -15,7 +15,7 @@ pub fn rk4_step<const N: usize>(
 }
 
 /// RK4 step when the first stage k1 = f(x) is already known (the plant evaluates it itself,
-/// since that evaluation also yields the outputs and the next memory, spec §3.1).
+/// since that evaluation also yields the outputs and the next memory, docs/plant-model.md#memory-semantics).
 pub fn rk4_step_from_k1<const N: usize>(
     mut f: impl FnMut(&SVector<f64, N>) -> SVector<f64, N>,
     x: &SVector<f64, N>,

@@ -1,4 +1,4 @@
-//! The co-simulation plant: fixed-step RK4 with the Simulink memory semantics (spec §3.1),
+//! The co-simulation plant: fixed-step RK4 with the Simulink memory semantics (docs/plant-model.md#memory-semantics),
 //! transport delays with breakpoint splitting (§3.2), communication steps (§3.3),
 //! initialization (§3.4) and fault injection.
 //!
@@ -16,17 +16,17 @@ use crate::params::Params;
 use crate::solver::{self, DEFAULT_REL_TOL, H_MIN, MAX_ATTEMPTS, REL_TOL_RANGE, SolverKind, Tolerances, Vec8, WState};
 use crate::state::{N_STATES, State};
 
-/// Default internal step h [s] (spec §5.4).
+/// Default internal step h [s] (docs/plant-model.md#integration).
 pub const DEFAULT_H_MAX: f64 = 1e-3;
-/// Largest allowed internal step [s] (spec §5.4).
+/// Largest allowed internal step [s] (docs/plant-model.md#integration).
 pub const H_MAX_LIMIT: f64 = 5e-3;
 /// Smallest allowed internal step h_max [s] (as declared in modelDescription.xml).
 pub const H_MAX_MIN: f64 = 1e-6;
-/// Internal steps above this size produce a warning [s] (spec §5.4).
+/// Internal steps above this size produce a warning [s] (docs/plant-model.md#integration).
 pub const H_MAX_WARN: f64 = 2e-3;
-/// Steady-state criterion max_i |ẋ_i| / s_i (spec §3.4 step 3) [1/s].
+/// Steady-state criterion max_i |ẋ_i| / s_i (docs/plant-model.md#initialisation step 3) [1/s].
 pub const STEADY_STATE_TOL: f64 = 1e-9;
-/// Longest simulated time of the steady-state search (spec §3.4 step 3) [s].
+/// Longest simulated time of the steady-state search (docs/plant-model.md#initialisation step 3) [s].
 pub const STEADY_STATE_MAX_TIME: f64 = 120.0;
 /// Step of the steady-state search when h_max is smaller [s]: the search looks for ẋ ≈ 0 of
 /// the continuous model, which does not depend on the integration step, so a small h_max only
@@ -42,7 +42,7 @@ pub const STEADY_STATE_MAX_STEPS: u64 = 120_000;
 pub struct InitReport {
     /// Simulated time used by the steady-state search [s] (0 for the Simulink ICs).
     pub settle_time: f64,
-    /// max_i |ẋ_i| / s_i at the initial point (spec §3.4 scaling) [1/s].
+    /// max_i |ẋ_i| / s_i at the initial point (docs/plant-model.md#initialisation scaling) [1/s].
     pub residual: f64,
     /// True if the steady-state criterion was met (always true for the Simulink ICs, where
     /// there is nothing to converge).
@@ -83,7 +83,7 @@ pub struct Plant {
     /// Internal RK4 step h [s], 0 < h_max <= 5e-3 (default 1e-3).
     pub h_max: f64,
     /// Initialize at the steady state of the initial inputs (default), else at the Simulink
-    /// ICs (spec §3.4).
+    /// ICs (docs/plant-model.md#initialisation).
     pub init_steady_state: bool,
     /// Raw inputs as set by the user (set them with [`Plant::set_inputs`] so that the delays
     /// record the change).
@@ -159,7 +159,7 @@ impl Default for Plant {
     }
 }
 
-/// One RK4 step of size `h` with the memory held over all stages (spec §3.1). Returns the new
+/// One RK4 step of size `h` with the memory held over all stages (docs/plant-model.md#memory-semantics). Returns the new
 /// (unclamped) state, m_next and k1 = ẋ at the step start.
 #[allow(clippy::too_many_arguments)]
 #[inline]
@@ -187,7 +187,7 @@ fn rk4_memory_step(
 impl Plant {
     /// A plant with the shipped parameters, no faults, default modes, h_max = 1 ms,
     /// steady-state initialization and inputs (1500 rpm, 110 mg, EGR 80 %, VGT 75 %), the
-    /// spec's case 1. Call [`Plant::initialize`] before stepping.
+    /// first published VGT step test (docs/plant-model.md#published-vgt-step-tests). Call [`Plant::initialize`] before stepping.
     pub fn new() -> Plant {
         let params = Params::default();
         let model = Derived::new(&params);
@@ -380,7 +380,7 @@ impl Plant {
         Ok(())
     }
 
-    /// Validates the configuration and sets the initial state at time `t0` (spec §3.4).
+    /// Validates the configuration and sets the initial state at time `t0` (docs/plant-model.md#initialisation).
     ///
     /// * `init_steady_state == false` (`simulink`): ICs of table 1.2 and §1.3, delay outputs
     ///   at uInit until τ has elapsed, the current commands recorded at `t0`.
@@ -399,7 +399,7 @@ impl Plant {
         let mut warnings = Vec::new();
         if self.h_max > H_MAX_WARN {
             warnings.push(format!(
-                "h_max = {} s is above {H_MAX_WARN} s; the spec recommends h <= 1-2 ms (§5.4)",
+                "h_max = {} s is above {H_MAX_WARN} s; h <= 1-2 ms is recommended (docs/plant-model.md#integration)",
                 self.h_max
             ));
         }
@@ -535,7 +535,7 @@ impl Plant {
 
     /// Stores the raw inputs and records the saturated commands in the delays at the current
     /// time. Non-finite inputs are not stored; the next [`Plant::do_step`] then fails
-    /// (spec §7). Use [`Plant::try_set_inputs`] to get the error immediately.
+    /// (docs/plant-model.md#numerical-guards). Use [`Plant::try_set_inputs`] to get the error immediately.
     pub fn set_inputs(&mut self, raw: Inputs) {
         if let Err(e) = self.try_set_inputs(raw) {
             self.input_error = Some(e);
@@ -575,7 +575,7 @@ impl Plant {
         next
     }
 
-    /// Integrates over one communication step, from `time()` to `time() + dt` (spec §3.3).
+    /// Integrates over one communication step, from `time()` to `time() + dt` (docs/plant-model.md#communication-steps).
     pub fn do_step(&mut self, dt: f64) -> Result<(), String> {
         if !(dt.is_finite() && dt >= 0.0) {
             return Err(format!("do_step: communication step must be finite and >= 0, got {dt}"));
@@ -583,7 +583,7 @@ impl Plant {
         self.do_step_to(self.t + dt)
     }
 
-    /// Integrates from `time()` to exactly `t_end` (spec §3.3): RK4 sub-steps of at most
+    /// Integrates from `time()` to exactly `t_end` (docs/plant-model.md#communication-steps): RK4 sub-steps of at most
     /// h_max on a grid anchored at the step start, cut at delay breakpoints and fault onsets,
     /// the last one shortened to end at `t_end`. Memory semantics of §3.1; clamp after each
     /// step; a non-finite state is an error (the state is left at the last good step).
@@ -673,7 +673,7 @@ impl Plant {
     }
 
     /// ADAPTIVE: integrates to `t_end` segment by segment, each segment ending at the next
-    /// delay breakpoint or fault onset (spec §3.2), so that no step straddles a change of the
+    /// delay breakpoint or fault onset (docs/plant-model.md#transport-delays), so that no step straddles a change of the
     /// delayed commands or of the faults. If the solver gives up, everything is put back as it
     /// was at the start of the communication step and the failure is a discard.
     fn adaptive_to(&mut self, t_end: f64, u: &Inputs) -> Result<(), String> {
@@ -791,7 +791,7 @@ impl Plant {
         self.evaluate_now().1
     }
 
-    /// Outputs at the current time (spec §3.3). `p_im`, `p_em` and `W_c` are the *measured*
+    /// Outputs at the current time (docs/plant-model.md#communication-steps). `p_im`, `p_em` and `W_c` are the *measured*
     /// values, including the sensor biases once active; see [`Plant::measured`] for both.
     pub fn outputs(&self) -> Signals {
         let mut s = self.true_outputs();
@@ -825,7 +825,7 @@ impl Plant {
 /// Integrates one segment (inputs, delayed commands and faults constant) from `t` to exactly
 /// `seg_end` with the ROS34PW2 solver of [`crate::solver`], the cylinder loop converged at
 /// every evaluation (warm-started from the memory `m`, which is updated at every accepted
-/// step), the limited states clamped after every accepted step (spec §2.9). The step count,
+/// step), the limited states clamped after every accepted step (docs/plant-model.md#limited-integrators). The step count,
 /// evaluations and attempts are bounded; a step below [`H_MIN`] or too many attempts fail.
 #[allow(clippy::too_many_arguments)]
 fn adaptive_segment(

@@ -81,7 +81,7 @@ pub const REL_TOL_RANGE: (f64, f64) = (1e-12, 1e-2);
 pub const DEFAULT_REL_TOL: f64 = 1e-6;
 
 /// Per-state error scales: atol_i = rtol · [`STEADY_STATE_SCALE`]_i (the typical magnitudes
-/// of spec §3.4: 10⁵ Pa, 0.2, 10⁴ rad/s, 100 %), so that the absolute tolerance of every
+/// of docs/plant-model.md#initialisation: 10⁵ Pa, 0.2, 10⁴ rad/s, 100 %), so that the absolute tolerance of every
 /// state is the relative tolerance of its typical size.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tolerances {

@@ -1,4 +1,4 @@
-//! The 8 continuous states (spec §1.2) and their integrator limits.
+//! The 8 continuous states (docs/plant-model.md#states) and their integrator limits.
 
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
@@ -8,7 +8,7 @@ use crate::params::Params;
 /// Number of continuous states.
 pub const N_STATES: usize = 8;
 
-/// Continuous state of the plant (spec table 1.2). The same struct also carries the time
+/// Continuous state of the plant (docs/plant-model.md#states). The same struct also carries the time
 /// derivatives returned by [`crate::dynamics::evaluate`].
 #[allow(non_snake_case)]
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -31,10 +31,10 @@ pub struct State {
     pub u_vgt_act: f64,
 }
 
-/// Scaling used in the steady-state criterion of spec §3.4 step 3.
+/// Scaling used in the steady-state criterion of docs/plant-model.md#initialisation step 3.
 pub const STEADY_STATE_SCALE: [f64; N_STATES] = [1e5, 1e5, 0.2, 0.2, 1e4, 100.0, 100.0, 100.0];
 
-/// Lower and upper integrator limits of the five limited states (spec table 1.2), in state
+/// Lower and upper integrator limits of the five limited states (docs/plant-model.md#states), in state
 /// order (p_im, p_em, X_Oim, X_Oem, ω_t).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Limits {
@@ -60,7 +60,7 @@ impl State {
     pub const ZERO: State =
         State { p_im: 0.0, p_em: 0.0, x_oim: 0.0, x_oem: 0.0, omega_t: 0.0, u_egr1: 0.0, u_egr2: 0.0, u_vgt_act: 0.0 };
 
-    /// The Simulink initial conditions of spec table 1.2 (X_Oim = X_Oem = 0, the integrator
+    /// The Simulink initial conditions of docs/plant-model.md#states (X_Oim = X_Oem = 0, the integrator
     /// default), with the actuator states at `uInit_egr` / `uInit_vgt`.
     pub fn simulink_initial(p: &Params) -> Self {
         State {
@@ -103,7 +103,7 @@ impl State {
         }
     }
 
-    /// The state clamped to the integrator limits of spec table 1.2.
+    /// The state clamped to the integrator limits of docs/plant-model.md#states.
     pub fn clamped(&self, p: &Params) -> Self {
         self.clamped_to(&Limits::new(p))
     }
@@ -136,7 +136,7 @@ impl State {
         STATE_NAMES.iter().zip(self.to_array()).find(|(_, v)| !v.is_finite()).map(|(n, v)| (*n, v))
     }
 
-    /// max_i |self_i| / s_i with the scaling of spec §3.4 (used on derivatives).
+    /// max_i |self_i| / s_i with the scaling of docs/plant-model.md#initialisation (used on derivatives).
     pub fn scaled_max_abs(&self) -> f64 {
         self.to_array().iter().zip(STEADY_STATE_SCALE).fold(0.0, |acc, (v, s)| acc.max(v.abs() / s))
     }

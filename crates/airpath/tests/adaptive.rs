@@ -1,7 +1,7 @@
 //! Accuracy and robustness of the ADAPTIVE solver (ROS34PW2, cylinder loop converged) at its
 //! default tolerance rel_tol = 1e-6, against RK4 with h_max = 0.1 ms (whose Simulink memory
 //! lag is O(h), about 1e-6 here): steady states within 1e-6 relative, the VGT step tests of
-//! spec §6.1 within 1e-4 on W_c at every communication point, fault runs within 1e-4; bounded
+//! docs/plant-model.md#published-vgt-step-tests within 1e-4 on W_c at every communication point, fault runs within 1e-4; bounded
 //! work; bit-exact continuation after a save/restore.
 
 use airpath::solver::SolverKind;
