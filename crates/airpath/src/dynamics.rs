@@ -352,28 +352,37 @@ pub fn evaluate_with(
     evaluate_traced(d, modes, faults, x, m, u, u_egr_delayed, u_vgt_delayed, &mut NoTrace)
 }
 
-/// The evaluation of docs/plant-model.md#right-hand-side, reporting every clamp of table 4 to `tr`.
-#[allow(clippy::too_many_arguments, non_snake_case)]
-#[inline(always)]
-pub(crate) fn evaluate_traced<T: Trace>(
-    d: &Derived,
-    modes: &Modes,
-    faults: &ActiveFaults,
-    x: &State,
-    m: &Memory,
-    u: &Inputs,
-    u_egr_delayed: f64,
-    u_vgt_delayed: f64,
-    tr: &mut T,
-) -> (State, Signals, Memory) {
-    let p = &d.params;
-    let lim = &d.limits;
-    // §2: clamp every limited state to its integrator limits before any equation (table 1.2).
-    let xc = x.clamped_to(lim);
-    let (p_im, p_em, x_oim, x_oem, w_t) = (xc.p_im, xc.p_em, xc.x_oim, xc.x_oem, xc.omega_t);
-    let (n_e, u_delta) = (u.n_e, u.u_delta);
+/// Cylinder flows, fuel and oxygen, C1–C6 of docs/plant-model.md#cylinder-flows (thesis 4.8–4.10).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(non_snake_case)]
+pub struct CylinderFlows {
+    /// C1 volumetric efficiency η_vol [-].
+    pub eta_vol: f64,
+    /// C2 cylinder gas in-flow W_ei [kg/s].
+    pub W_ei: f64,
+    /// C3 fuel mass flow W_f [kg/s].
+    pub W_f: f64,
+    /// C4 cylinder gas out-flow W_eo = W_ei + W_f [kg/s].
+    pub W_eo: f64,
+    /// C5 oxygen/fuel ratio λ_O [-].
+    pub lambda_O: f64,
+    /// C6 O2 mass fraction of the cylinder out-flow X_Oe [-].
+    pub X_Oe: f64,
+}
 
-    // ---- §2.1 cylinder flow, fuel, oxygen (thesis 4.8–4.10) ----
+/// C1–C6 at intake pressure `p_im` [Pa], engine speed `n_e` [rpm], fuel `u_delta`
+/// [mg/cycle] and intake O2 fraction `x_oim` (docs/plant-model.md#cylinder-flows).
+#[inline(always)]
+#[allow(non_snake_case)]
+pub(crate) fn cylinder_flows<T: Trace>(
+    d: &Derived,
+    p_im: f64,
+    n_e: f64,
+    u_delta: f64,
+    x_oim: f64,
+    tr: &mut T,
+) -> CylinderFlows {
+    let p = &d.params;
     // C1 η_vol = c_vol1 √p_im + c_vol2 √n_e + c_vol3
     let eta_vol = p.c_volVec[0] * p_im.sqrt() + p.c_volVec[1] * n_e.sqrt() + p.c_volVec[2];
     // C2 W_ei = η_vol p_im n_e V_d / (120 R_a T_im)   (thesis 4.8)
@@ -382,62 +391,114 @@ pub(crate) fn evaluate_traced<T: Trace>(
     let W_f = d.wf_k * u_delta * n_e;
     // C4 W_eo = W_ei + W_f
     let W_eo = W_ei + W_f;
-    // C5 λ_O = W_ei X_Oim / (W_f AFs X_Oc)   (thesis 4.10, (O/F)_s = AFs·X_Oc, docs/plant-model.md#differences-from-the-thesis)
+    // C5 λ_O = W_ei X_Oim / (W_f AFs X_Oc)   (thesis 4.10, (O/F)_s = AFs·X_Oc,
+    // docs/plant-model.md#differences-from-the-thesis)
     let lambda_O = W_ei * x_oim / (W_f * d.of_s);
-    // C6 X_Oe = max(0, (W_ei X_Oim − W_f AFs X_Oc) / W_eo)   (table 4 row 5)
+    // C6 X_Oe = max(0, (W_ei X_Oim − W_f AFs X_Oc) / W_eo)   (saturations row 5)
     let x_oe_raw = (W_ei * x_oim - W_f * d.of_s) / W_eo;
     tr.hit(5, x_oe_raw < 0.0);
-    let X_Oe = x_oe_raw.max(0.0);
+    CylinderFlows { eta_vol, W_ei, W_f, W_eo, lambda_O, X_Oe: x_oe_raw.max(0.0) }
+}
 
-    // ---- §2.2 cylinder out temperature, Seliger cycle with one delayed iteration ----
+/// The cylinder-out temperature T1–T7 (docs/plant-model.md#cylinder-out-temperature): one
+/// delayed iteration of the Seliger-cycle loop on the memory `m` (Simulink memory semantics), or
+/// the loop iterated to convergence with `modes.converged_loop`
+/// (docs/plant-model.md#memory-semantics). Returns the new pass and the (x_r, T_1) it started
+/// from (the memory outputs).
+#[inline(always)]
+fn cylinder_out<T: Trace>(
+    d: &Derived,
+    converged_loop: bool,
+    m: &Memory,
+    p_im: f64,
+    p_em: f64,
+    f: &CylinderFlows,
+    tr: &mut T,
+) -> (Cylinder, f64, f64) {
     // T1 Π_e = p_em / p_im
     let pi_e = p_em / p_im;
     let pe_g = pi_e.powf(d.inv_ga); // Π_e^(1/γ_a)
     let pe_1mg = pi_e / pe_g; // Π_e^(1 − 1/γ_a)
-    let (cyl, x_r_out, t_1_out) = if modes.converged_loop {
-        // §3.1 option: iterate T2–T7 to |Δx_r| < 1e-12 and |ΔT_1| < 1e-9 K (≤ 50 iterations).
+    if converged_loop {
+        // Iterate T2–T7 to |Δx_r| < 1e-12 and |ΔT_1| < 1e-9 K (≤ 50 iterations).
         let (mut xr, mut t1) = (m.x_r, m.t_1);
-        let mut c = cylinder_iteration(d, pe_g, pe_1mg, W_f, W_ei, xr, t1, tr);
+        let mut c = cylinder_iteration(d, pe_g, pe_1mg, f.W_f, f.W_ei, xr, t1, tr);
         for _ in 1..50 {
             if (c.x_r - xr).abs() < 1e-12 && (c.t_1 - t1).abs() < 1e-9 {
                 break;
             }
             xr = c.x_r;
             t1 = c.t_1;
-            c = cylinder_iteration(d, pe_g, pe_1mg, W_f, W_ei, xr, t1, tr);
+            c = cylinder_iteration(d, pe_g, pe_1mg, f.W_f, f.W_ei, xr, t1, tr);
         }
         (c, xr, t1)
     } else {
-        let c = cylinder_iteration(d, pe_g, pe_1mg, W_f, W_ei, m.x_r, m.t_1, tr);
+        let c = cylinder_iteration(d, pe_g, pe_1mg, f.W_f, f.W_ei, m.x_r, m.t_1, tr);
         (c, m.x_r, m.t_1)
-    };
-    let T_e = cyl.t_e;
+    }
+}
 
-    // ---- §2.3 X1 exhaust pipe heat loss (thesis 4.11, with T_w as in the mdl) ----
-    let T_em = p.T_w + (T_e - p.T_w) * (-d.pipe_k / W_eo).exp();
+/// X1 exhaust manifold temperature after the pipe heat loss, T_em [K] from the cylinder-out
+/// temperature `t_e` and the out-flow `w_eo` (docs/plant-model.md#exhaust-pipe-heat-loss,
+/// thesis 4.11 with T_w as in the mdl).
+#[inline(always)]
+pub fn exhaust_pipe(d: &Derived, t_e: f64, w_eo: f64) -> f64 {
+    let p = &d.params;
+    p.T_w + (t_e - p.T_w) * (-d.pipe_k / w_eo).exp()
+}
 
-    // ---- §2.4 engine torque (thesis §4.4.4.5) ----
+/// Q1–Q4 engine torque M_e [N m] (docs/plant-model.md#engine-torque, thesis §4.4.4.5).
+#[inline(always)]
+fn engine_torque<T: Trace>(
+    d: &Derived,
+    lambda_o: f64,
+    u_delta: f64,
+    p_im: f64,
+    p_em: f64,
+    n_e: f64,
+    tr: &mut T,
+) -> f64 {
+    let p = &d.params;
     // Q1 W_ig = η_igch min(1, λ_O) (1 − r_c^(1−γ_c)) u_δ 1e-6 n_cyl q_HV   (row 9)
-    tr.hit(9, lambda_O > 1.0);
-    let W_ig = d.wig_k * lambda_O.min(1.0) * u_delta;
+    tr.hit(9, lambda_o > 1.0);
+    let w_ig = d.wig_k * lambda_o.min(1.0) * u_delta;
     // Q2 W_p = V_d (p_em − p_im)
-    let W_p = p.V_d * (p_em - p_im);
+    let w_p = p.V_d * (p_em - p_im);
     // Q3 W_fric = 1e5 V_d (c_fric1 n̄² + c_fric2 n̄ + c_fric3), n̄ = n_e/1000
     let nb = n_e * 1e-3;
-    let W_fric = d.fric_k * ((p.c_fricVec[0] * nb + p.c_fricVec[1]) * nb + p.c_fricVec[2]);
+    let w_fric = d.fric_k * ((p.c_fricVec[0] * nb + p.c_fricVec[1]) * nb + p.c_fricVec[2]);
     // Q4 M_e = (W_ig − W_p − W_fric) / (4π)
-    let M_e = (W_ig - W_p - W_fric) * d.inv_4pi;
+    (w_ig - w_p - w_fric) * d.inv_4pi
+}
 
-    // ---- §2.5 EGR valve (thesis 4.12–4.16, 4.19) ----
-    // E1 ũ_egr = K_egr u_egr1 − (K_egr − 1) u_egr2 with dynamics (row 10), else the saturated
-    // command without dead time (or the command frozen at the stuck onset); plus offset fault.
-    tr.hit(10, !modes.egr_actuator_dynamics);
-    let u_egr_pos = if modes.egr_actuator_dynamics {
-        p.K_egr * xc.u_egr1 - (p.K_egr - 1.0) * xc.u_egr2
-    } else {
-        faults.egr_stuck.unwrap_or(u.u_egr)
-    };
-    let u_egr_act = u_egr_pos + faults.egr_offset;
+/// The EGR valve, E2–E5 of docs/plant-model.md#egr-valve (thesis 4.12–4.16, 4.19).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(non_snake_case)]
+pub struct EgrValve {
+    /// E2 effective area function f_egr [-].
+    pub f_egr: f64,
+    /// E3 saturated pressure ratio Π_egr [-].
+    pub Pi_egr: f64,
+    /// E4 Ψ_egr [-].
+    pub Psi_egr: f64,
+    /// E5 nominal valve flow (no flow fault, no leak) [kg/s].
+    pub W_valve: f64,
+}
+
+/// E2–E5 at the effective valve position `u_egr_act` [%] (offset fault included), the manifold
+/// pressures and √(T_em R_e) (docs/plant-model.md#egr-valve). The flow fault and the leak are
+/// applied by the caller: W_egr = (1 + Δ_egr)·W_valve + leak.
+#[inline(always)]
+#[allow(non_snake_case)]
+pub(crate) fn egr_valve<T: Trace>(
+    d: &Derived,
+    u_egr_act: f64,
+    p_im: f64,
+    p_em: f64,
+    sqrt_tem_re: f64,
+    tr: &mut T,
+) -> EgrValve {
+    let p = &d.params;
     // E2 û = min(ũ_egr, −c_egr2/(2 c_egr1)) (row 11), f_egr = max(0, poly(û)) (row 12)
     tr.hit(11, u_egr_act > d.u_vertex);
     let u_hat = u_egr_act.min(d.u_vertex);
@@ -451,16 +512,47 @@ pub(crate) fn evaluate_traced<T: Trace>(
     // E4 Ψ_egr = 1 − ((1 − Π_egr)/(1 − Π_egropt) − 1)²   (thesis 4.13)
     let s = (1.0 - Pi_egr) * d.inv_1m_pie - 1.0;
     let Psi_egr = 1.0 - s * s;
-    // E5 W_egr = A_egrmax f_egr p_em Ψ_egr / √(T_em R_e)   (thesis 4.12), plus flow/leak faults
-    let sqrt_tem_re = (T_em * p.R_e).sqrt();
-    let w_egr_valve = p.A_egrmax * f_egr * p_em * Psi_egr / sqrt_tem_re;
-    let W_egr = faults.egr_factor * w_egr_valve + faults.egr_leak;
+    // E5 W_egr = A_egrmax f_egr p_em Ψ_egr / √(T_em R_e)   (thesis 4.12)
+    let W_valve = p.A_egrmax * f_egr * p_em * Psi_egr / sqrt_tem_re;
+    EgrValve { f_egr, Pi_egr, Psi_egr, W_valve }
+}
 
-    // ---- §2.7 turbine and VGT (thesis 4.20–4.24) ----
-    // V1 ũ_vgt = state 8 with dynamics (row 14), else the saturated command; plus offset fault.
-    tr.hit(14, !modes.vgt_actuator_dynamics);
-    let u_vgt_pos = if modes.vgt_actuator_dynamics { xc.u_vgt_act } else { faults.vgt_stuck.unwrap_or(u.u_vgt) };
-    let u_vgt_act = u_vgt_pos + faults.vgt_offset;
+/// The turbine and VGT, V2–V8 of docs/plant-model.md#turbine-and-vgt (thesis 4.20–4.24).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(non_snake_case)]
+pub struct Turbine {
+    /// V2 turbine pressure ratio Π_t [-].
+    pub Pi_t: f64,
+    /// V3 blade speed ratio BSR [-].
+    pub BSR: f64,
+    /// V4 efficiency curvature c_m [-].
+    pub c_m: f64,
+    /// V5 turbine mechanical efficiency η_tm [-].
+    pub eta_tm: f64,
+    /// V6 effective area function f_vgt [-].
+    pub f_vgt: f64,
+    /// V7 turbine mass flow, flow fault `vgt_factor` included [kg/s].
+    pub W_t: f64,
+    /// V8 turbine power times mechanical efficiency P_tm [W].
+    pub P_tm: f64,
+}
+
+/// V2–V8 at the effective VGT position `u_vgt_act` [%] (offset fault included), exhaust
+/// pressure `p_em`, temperature `t_em`, √(T_em R_e) and turbo speed `w_t`, with the flow gain
+/// `vgt_factor` = 1 + Δ_vgt (docs/plant-model.md#turbine-and-vgt).
+#[inline(always)]
+#[allow(non_snake_case, clippy::too_many_arguments)]
+pub(crate) fn turbine<T: Trace>(
+    d: &Derived,
+    u_vgt_act: f64,
+    p_em: f64,
+    t_em: f64,
+    sqrt_tem_re: f64,
+    w_t: f64,
+    vgt_factor: f64,
+    tr: &mut T,
+) -> Turbine {
+    let p = &d.params;
     // V2 Π_t = min(p_amb/p_em, 0.9999)   (row 15)
     let pi_t_raw = p.p_amb / p_em;
     tr.hit(15, pi_t_raw > 0.9999);
@@ -468,7 +560,7 @@ pub(crate) fn evaluate_traced<T: Trace>(
     let ln_pi_t = Pi_t.ln();
     let one_m_pt = 1.0 - (d.ex_e * ln_pi_t).exp(); // 1 − Π_t^(1−1/γ_e)
     // V3 BSR = sat(R_t ω_t / √(2 c_pe T_em (1 − Π_t^(1−1/γ_e))), 0, 2 BSR_opt)   (row 16)
-    let bsr_raw = p.R_t * w_t / (2.0 * p.c_pe * T_em * one_m_pt).sqrt();
+    let bsr_raw = p.R_t * w_t / (2.0 * p.c_pe * t_em * one_m_pt).sqrt();
     tr.hit(16, !(0.0..=d.bsr_max).contains(&bsr_raw));
     let BSR = sat(bsr_raw, 0.0, d.bsr_max);
     // V4 c_m: ω' = max(ω_t, c_m2) (row 17); power law if ω' ≥ w_tlin, else linear (row 18)
@@ -495,11 +587,36 @@ pub(crate) fn evaluate_traced<T: Trace>(
     let f_vgt = f_vgt_raw.max(0.0);
     // V7 W_t = A_vgtmax p_em f_vgt √(1 − Π_t^K_t) / √(T_em R_e)   (4.21, 4.22), flow fault
     let f_pi_t = (1.0 - (p.K_t * ln_pi_t).exp()).sqrt();
-    let W_t = faults.vgt_factor * p.A_vgtmax * p_em * f_vgt * f_pi_t / sqrt_tem_re;
+    let W_t = vgt_factor * p.A_vgtmax * p_em * f_vgt * f_pi_t / sqrt_tem_re;
     // V8 P_tm = W_t c_pe η_tm T_em (1 − Π_t^(1−1/γ_e))   (thesis §4.4.6, P_t η_m)
-    let P_tm = W_t * p.c_pe * eta_tm * T_em * one_m_pt;
+    let P_tm = W_t * p.c_pe * eta_tm * t_em * one_m_pt;
+    Turbine { Pi_t, BSR, c_m, eta_tm, f_vgt, W_t, P_tm }
+}
 
-    // ---- §2.8 compressor (thesis §4.4.7) ----
+/// The compressor, K1–K9 of docs/plant-model.md#compressor (thesis §4.4.7).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(non_snake_case)]
+pub struct Compressor {
+    /// K1 pressure ratio Π_c [-].
+    pub Pi_c: f64,
+    /// K4 flow coefficient Φ_c [-].
+    pub Phi_c: f64,
+    /// K5 compressor mass flow W_c [kg/s].
+    pub W_c: f64,
+    /// K7 compressor efficiency η_c [-].
+    pub eta_c: f64,
+    /// K8 compressor-out temperature T_c [K].
+    pub T_c: f64,
+    /// K9 compressor power P_c [W].
+    pub P_c: f64,
+}
+
+/// K1–K9 at intake pressure `p_im` [Pa] and turbo speed `w_t` [rad/s]: the compressor map
+/// (docs/plant-model.md#compressor).
+#[inline(always)]
+#[allow(non_snake_case)]
+pub(crate) fn compressor<T: Trace>(d: &Derived, p_im: f64, w_t: f64, tr: &mut T) -> Compressor {
+    let p = &d.params;
     // K1 Π_c = max(1, p_im/p_amb)   (row 22)
     let pi_c_raw = p_im / p.p_amb;
     tr.hit(22, pi_c_raw < 1.0);
@@ -539,20 +656,71 @@ pub(crate) fn evaluate_traced<T: Trace>(
     let T_c = p.T_amb + dT_c;
     // K9 P_c = W_c c_pa ΔT_c
     let P_c = W_c * p.c_pa * dT_c;
+    Compressor { Pi_c, Phi_c, W_c, eta_c, T_c, P_c }
+}
 
-    // ---- §2.9 derivatives (thesis 4.1, 4.2, 4.6, 4.7, 4.20, 4.17, 4.18, 4.24) ----
+/// The sub-models one at a time, untraced, for model-based diagnosis and virtual sensors
+/// (the same arithmetic as [`evaluate_with`], so a residual built from them is exactly zero on
+/// the plant's own signals).
+pub mod submodels {
+    pub use super::{Compressor, exhaust_pipe};
+    use super::{CylinderFlows, Derived, EgrValve, NoTrace, Turbine};
+
+    /// C1–C6 (docs/plant-model.md#cylinder-flows): see [`CylinderFlows`].
+    pub fn cylinder_flows(d: &Derived, p_im: f64, n_e: f64, u_delta: f64, x_oim: f64) -> CylinderFlows {
+        super::cylinder_flows(d, p_im, n_e, u_delta, x_oim, &mut NoTrace)
+    }
+    /// E2–E5 (docs/plant-model.md#egr-valve): see [`EgrValve`]; `t_em` [K].
+    pub fn egr_valve(d: &Derived, u_egr_act: f64, p_im: f64, p_em: f64, t_em: f64) -> EgrValve {
+        super::egr_valve(d, u_egr_act, p_im, p_em, (t_em * d.params.R_e).sqrt(), &mut NoTrace)
+    }
+    /// V2–V8 (docs/plant-model.md#turbine-and-vgt) without flow fault: see [`Turbine`].
+    pub fn turbine(d: &Derived, u_vgt_act: f64, p_em: f64, t_em: f64, w_t: f64) -> Turbine {
+        super::turbine(d, u_vgt_act, p_em, t_em, (t_em * d.params.R_e).sqrt(), w_t, 1.0, &mut NoTrace)
+    }
+    /// K1–K9, the compressor map (docs/plant-model.md#compressor): see [`Compressor`].
+    pub fn compressor(d: &Derived, p_im: f64, w_t: f64) -> Compressor {
+        super::compressor(d, p_im, w_t, &mut NoTrace)
+    }
+}
+
+/// D1–D8 (docs/plant-model.md#state-equations, thesis 4.1, 4.2, 4.6, 4.7, 4.20, 4.17, 4.18,
+/// 4.24) followed by the limited-integrator rule (docs/plant-model.md#limited-integrators,
+/// saturations rows 30–34): at or beyond a limit, no outward derivative. `xc` is the clamped
+/// state, `x` the raw stage state.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn state_derivatives<T: Trace>(
+    d: &Derived,
+    faults: &ActiveFaults,
+    x: &State,
+    xc: &State,
+    f: &CylinderFlows,
+    w_c: f64,
+    w_egr: f64,
+    w_t: f64,
+    t_em: f64,
+    p_tm: f64,
+    p_c: f64,
+    u_egr_delayed: f64,
+    u_vgt_delayed: f64,
+    tr: &mut T,
+) -> State {
+    let p = &d.params;
+    let lim = &d.limits;
+    let (p_im, p_em, x_oim, x_oem, omega) = (xc.p_im, xc.p_em, xc.x_oim, xc.x_oem, xc.omega_t);
     // D1 dp_im/dt = R_a T_im (W_c + W_egr − W_ei) / V_im
-    let d_p_im = d.im_k * (W_c + W_egr - W_ei);
+    let d_p_im = d.im_k * (w_c + w_egr - f.W_ei);
     // D2 dp_em/dt = R_e T_em (W_eo − W_t − W_egr) / V_em
-    let d_p_em = d.em_k * T_em * (W_eo - W_t - W_egr);
+    let d_p_em = d.em_k * t_em * (f.W_eo - w_t - w_egr);
     // D3 dX_Oim/dt = R_a T_im / (p_im V_im) [W_egr (X_Oem − X_Oim) + W_c (X_Oc − X_Oim)]
-    let d_x_oim = d.im_k / p_im * (W_egr * (x_oem - x_oim) + W_c * (p.X_Oc - x_oim));
+    let d_x_oim = d.im_k / p_im * (w_egr * (x_oem - x_oim) + w_c * (p.X_Oc - x_oim));
     // D4 dX_Oem/dt = R_e T_em / (p_em V_em) W_eo (X_Oe − X_Oem)
-    let d_x_oem = d.em_k * T_em / p_em * W_eo * (X_Oe - x_oem);
+    let d_x_oem = d.em_k * t_em / p_em * f.W_eo * (f.X_Oe - x_oem);
     // D5 dω_t/dt = (P_tm − P_c) / (J_t ω_t)
-    let d_omega = (P_tm - P_c) / (p.J_t * w_t);
-    // D6, D7 EGR lags (§2.6, thesis 4.17, 4.18); D8 VGT lag (§2.7, thesis 4.24). Frozen by
-    // the stuck faults.
+    let d_omega = (p_tm - p_c) / (p.J_t * omega);
+    // D6, D7 EGR lags (docs/plant-model.md#egr-actuator, thesis 4.17, 4.18); D8 VGT lag
+    // (docs/plant-model.md#turbine-and-vgt, thesis 4.24). Frozen by the stuck faults.
     let (d_u1, d_u2) = if faults.egr_frozen {
         (0.0, 0.0)
     } else {
@@ -560,7 +728,6 @@ pub(crate) fn evaluate_traced<T: Trace>(
     };
     let d_uv = if faults.vgt_frozen { 0.0 } else { (u_vgt_delayed - x.u_vgt_act) / p.tau_vgt };
 
-    // §2.9 limited integrators (rows 30–34): at or beyond a limit, no outward derivative.
     let raw = [x.p_im, x.p_em, x.x_oim, x.x_oem, x.omega_t];
     let mut dl = [d_p_im, d_p_em, d_x_oim, d_x_oem, d_omega];
     for i in 0..5 {
@@ -571,7 +738,7 @@ pub(crate) fn evaluate_traced<T: Trace>(
             dl[i] = 0.0;
         }
     }
-    let dx = State {
+    State {
         p_im: dl[0],
         p_em: dl[1],
         x_oim: dl[2],
@@ -580,10 +747,77 @@ pub(crate) fn evaluate_traced<T: Trace>(
         u_egr1: d_u1,
         u_egr2: d_u2,
         u_vgt_act: d_uv,
-    };
+    }
+}
 
-    // §2.10 auxiliary outputs (thesis 4.3 with the mdl's min(0.9, ·), row 29)
-    let x_egr_raw = W_egr / (W_c + W_egr);
+/// The evaluation of docs/plant-model.md#right-hand-side, stage by stage in the equations'
+/// order, reporting every clamp of docs/plant-model.md#saturations to `tr`.
+#[allow(clippy::too_many_arguments, non_snake_case)]
+#[inline(always)]
+pub(crate) fn evaluate_traced<T: Trace>(
+    d: &Derived,
+    modes: &Modes,
+    faults: &ActiveFaults,
+    x: &State,
+    m: &Memory,
+    u: &Inputs,
+    u_egr_delayed: f64,
+    u_vgt_delayed: f64,
+    tr: &mut T,
+) -> (State, Signals, Memory) {
+    let p = &d.params;
+    // Clamp every limited state to its integrator limits before any equation
+    // (docs/plant-model.md#states).
+    let xc = x.clamped_to(&d.limits);
+    let (p_im, p_em, x_oim, w_t) = (xc.p_im, xc.p_em, xc.x_oim, xc.omega_t);
+    let (n_e, u_delta) = (u.n_e, u.u_delta);
+
+    let cyl_flows = cylinder_flows(d, p_im, n_e, u_delta, x_oim, tr);
+    let (cyl, x_r_out, t_1_out) = cylinder_out(d, modes.converged_loop, m, p_im, p_em, &cyl_flows, tr);
+    let T_em = exhaust_pipe(d, cyl.t_e, cyl_flows.W_eo);
+    let M_e = engine_torque(d, cyl_flows.lambda_O, u_delta, p_im, p_em, n_e, tr);
+
+    // E1 ũ_egr = K_egr u_egr1 − (K_egr − 1) u_egr2 with dynamics (row 10), else the saturated
+    // command without dead time (or the command frozen at the stuck onset); plus offset fault.
+    tr.hit(10, !modes.egr_actuator_dynamics);
+    let u_egr_pos = if modes.egr_actuator_dynamics {
+        p.K_egr * xc.u_egr1 - (p.K_egr - 1.0) * xc.u_egr2
+    } else {
+        faults.egr_stuck.unwrap_or(u.u_egr)
+    };
+    let u_egr_act = u_egr_pos + faults.egr_offset;
+    let sqrt_tem_re = (T_em * p.R_e).sqrt();
+    let egr = egr_valve(d, u_egr_act, p_im, p_em, sqrt_tem_re, tr);
+    let W_egr = faults.egr_factor * egr.W_valve + faults.egr_leak;
+
+    // V1 ũ_vgt = state 8 with dynamics (row 14), else the saturated command; plus offset fault.
+    tr.hit(14, !modes.vgt_actuator_dynamics);
+    let u_vgt_pos = if modes.vgt_actuator_dynamics { xc.u_vgt_act } else { faults.vgt_stuck.unwrap_or(u.u_vgt) };
+    let u_vgt_act = u_vgt_pos + faults.vgt_offset;
+    let tur = turbine(d, u_vgt_act, p_em, T_em, sqrt_tem_re, w_t, faults.vgt_factor, tr);
+
+    let comp = compressor(d, p_im, w_t, tr);
+
+    let dx = state_derivatives(
+        d,
+        faults,
+        x,
+        &xc,
+        &cyl_flows,
+        comp.W_c,
+        W_egr,
+        tur.W_t,
+        T_em,
+        tur.P_tm,
+        comp.P_c,
+        u_egr_delayed,
+        u_vgt_delayed,
+        tr,
+    );
+
+    // Auxiliary outputs (docs/plant-model.md#auxiliary-outputs: thesis 4.3 with the mdl's
+    // min(0.9, ·), row 29)
+    let x_egr_raw = W_egr / (comp.W_c + W_egr);
     tr.hit(29, x_egr_raw > 0.9);
     let x_egr = x_egr_raw.min(0.9);
 
@@ -591,40 +825,40 @@ pub(crate) fn evaluate_traced<T: Trace>(
         p_im,
         p_em,
         X_Oim: x_oim,
-        X_Oem: x_oem,
+        X_Oem: xc.x_oem,
         omega_t: w_t,
         n_t: w_t * (30.0 / PI),
         u_egr_act,
         u_vgt_act,
-        W_c,
+        W_c: comp.W_c,
         W_egr,
-        W_t,
-        W_ei,
-        W_eo,
-        W_f,
-        lambda_O,
+        W_t: tur.W_t,
+        W_ei: cyl_flows.W_ei,
+        W_eo: cyl_flows.W_eo,
+        W_f: cyl_flows.W_f,
+        lambda_O: cyl_flows.lambda_O,
         x_egr,
         M_e,
-        T_e,
+        T_e: cyl.t_e,
         T_em,
-        T_c,
+        T_c: comp.T_c,
         T_1: t_1_out,
         x_r: x_r_out,
-        P_c,
-        P_tm,
-        eta_c,
-        eta_tm,
-        eta_vol,
-        BSR,
-        Pi_c,
-        Pi_t,
-        Psi_egr,
-        f_egr,
-        f_vgt,
-        c_m,
-        Phi_c,
-        X_Oe,
-        Pi_egr,
+        P_c: comp.P_c,
+        P_tm: tur.P_tm,
+        eta_c: comp.eta_c,
+        eta_tm: tur.eta_tm,
+        eta_vol: cyl_flows.eta_vol,
+        BSR: tur.BSR,
+        Pi_c: comp.Pi_c,
+        Pi_t: tur.Pi_t,
+        Psi_egr: egr.Psi_egr,
+        f_egr: egr.f_egr,
+        f_vgt: tur.f_vgt,
+        c_m: tur.c_m,
+        Phi_c: comp.Phi_c,
+        X_Oe: cyl_flows.X_Oe,
+        Pi_egr: egr.Pi_egr,
         n_e,
         u_delta,
         u_egr: u.u_egr,
@@ -703,6 +937,107 @@ mod tests {
         }
         eprintln!("worst relative error {worst:.2e}");
         worst
+    }
+
+    /// A deterministic spread of states over the envelope (SplitMix64, no test dependency).
+    fn envelope_points(n: usize) -> Vec<(State, Inputs)> {
+        let mut z: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = move || {
+            z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut y = z;
+            y = (y ^ (y >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            y = (y ^ (y >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((y ^ (y >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..n)
+            .map(|_| {
+                let mut r = |lo: f64, hi: f64| lo + (hi - lo) * next();
+                let x = State {
+                    p_im: r(1.0e5, 3.5e5),
+                    p_em: r(1.0e5, 5.0e5),
+                    x_oim: r(0.1, 0.23),
+                    x_oem: r(0.0, 0.2),
+                    omega_t: r(2000.0, 16000.0),
+                    u_egr1: r(0.0, 100.0),
+                    u_egr2: r(0.0, 100.0),
+                    u_vgt_act: r(20.0, 100.0),
+                };
+                let u = Inputs {
+                    n_e: r(1000.0, 2000.0),
+                    u_delta: r(50.0, 210.0),
+                    u_egr: r(0.0, 100.0),
+                    u_vgt: r(20.0, 100.0),
+                };
+                (x, u)
+            })
+            .collect()
+    }
+
+    /// Every stage, called on its own through [`submodels`], gives bit for bit the signals of the
+    /// whole evaluation (so a residual built from the stages is exactly zero on the plant).
+    #[test]
+    fn stages_reproduce_the_whole_evaluation() {
+        let p = Params::default();
+        let d = Derived::new(&p);
+        let m = Memory::initial(&p);
+        for (x, u) in envelope_points(300) {
+            let (_, s, _) = evaluate_with(&d, &Modes::default(), &ActiveFaults::NONE, &x, &m, &u, u.u_egr, u.u_vgt);
+            let f = submodels::cylinder_flows(&d, s.p_im, s.n_e, s.u_delta, s.X_Oim);
+            assert_eq!(
+                (f.W_ei, f.W_f, f.W_eo, f.lambda_O, f.X_Oe, f.eta_vol),
+                (s.W_ei, s.W_f, s.W_eo, s.lambda_O, s.X_Oe, s.eta_vol)
+            );
+            assert_eq!(submodels::exhaust_pipe(&d, s.T_e, s.W_eo), s.T_em);
+            let e = submodels::egr_valve(&d, s.u_egr_act, s.p_im, s.p_em, s.T_em);
+            assert_eq!((e.W_valve, e.f_egr, e.Pi_egr, e.Psi_egr), (s.W_egr, s.f_egr, s.Pi_egr, s.Psi_egr));
+            let t = submodels::turbine(&d, s.u_vgt_act, s.p_em, s.T_em, s.omega_t);
+            assert_eq!(
+                (t.W_t, t.P_tm, t.eta_tm, t.BSR, t.Pi_t, t.f_vgt, t.c_m),
+                (s.W_t, s.P_tm, s.eta_tm, s.BSR, s.Pi_t, s.f_vgt, s.c_m)
+            );
+            let c = submodels::compressor(&d, s.p_im, s.omega_t);
+            assert_eq!(
+                (c.W_c, c.P_c, c.eta_c, c.T_c, c.Pi_c, c.Phi_c),
+                (s.W_c, s.P_c, s.eta_c, s.T_c, s.Pi_c, s.Phi_c)
+            );
+        }
+    }
+
+    /// Stage physics over the envelope: the saturations hold, the pipe cools towards the wall,
+    /// the valve flows grow with the opening, the compressor flow falls with the pressure ratio
+    /// at a given speed, and the cylinder flows balance.
+    #[test]
+    fn stage_physics_over_the_envelope() {
+        let p = Params::default();
+        let d = Derived::new(&p);
+        for (x, u) in envelope_points(300) {
+            let f = submodels::cylinder_flows(&d, x.p_im, u.n_e, u.u_delta, x.x_oim);
+            assert!(f.W_ei > 0.0 && f.W_f > 0.0 && f.W_eo == f.W_ei + f.W_f && f.X_Oe >= 0.0);
+            for t_e in [600.0, 900.0, 1400.0] {
+                let t_em = submodels::exhaust_pipe(&d, t_e, f.W_eo);
+                assert!(t_em > p.T_w && t_em < t_e, "{t_em} not in ({}, {t_e})", p.T_w);
+            }
+            let t_em = 800.0;
+            // EGR flow grows with the position up to the vertex of f_egr (E2), is never negative.
+            let (lo, hi) = (
+                submodels::egr_valve(&d, 10.0, x.p_im, x.p_em, t_em),
+                submodels::egr_valve(&d, 60.0, x.p_im, x.p_em, t_em),
+            );
+            assert!(lo.W_valve >= 0.0 && hi.W_valve >= lo.W_valve);
+            assert!((p.PI_egropt..=1.0).contains(&hi.Pi_egr));
+            // Turbine flow grows with the VGT opening towards the ellipse centre (V6).
+            let (a, b) = (
+                submodels::turbine(&d, 30.0, x.p_em, t_em, x.omega_t),
+                submodels::turbine(&d, 90.0, x.p_em, t_em, x.omega_t),
+            );
+            assert!(b.W_t >= a.W_t && a.W_t >= 0.0 && (0.2..=1.0).contains(&a.eta_tm) && a.Pi_t <= 0.9999);
+            // Compressor: W_c ≥ 1e-4, η_c ≥ 0.2, Π_c ≥ 1, and a higher pressure ratio at the same
+            // speed never gives more flow (K2–K5).
+            let c1 = submodels::compressor(&d, x.p_im, x.omega_t);
+            let c2 = submodels::compressor(&d, x.p_im * 1.1, x.omega_t);
+            assert!(c1.W_c >= 1e-4 && c1.eta_c >= 0.2 && c1.Pi_c >= 1.0 && c1.P_c >= 0.0);
+            assert!(c2.W_c <= c1.W_c, "{} > {}", c2.W_c, c1.W_c);
+        }
     }
 
     const P_AMB: f64 = 101111.34146341463;
