@@ -638,7 +638,7 @@ impl<T: Slave> Instance<T> {
         }
         let r = self.model.do_step(current, h, &self.logger)?;
         self.clock.step(current, h);
-        self.dirty = true;
+        self.dirty = !self.model.values_current_after_step();
         Ok(r)
     }
 

@@ -101,6 +101,13 @@ pub trait Slave: Sized + Clone + serde::Serialize + serde::de::DeserializeOwned 
     /// count) over `h > 0`.
     fn do_step(&mut self, t: f64, h: f64, log: &Logger) -> CallResult;
 
+    /// Whether a successful [`Slave::do_step`] leaves every value up to date, so that the
+    /// plumbing need not call [`Slave::calculate_values`] before the next getter (a model that
+    /// computes and checks its outputs at the end of the step says `true`). Default `false`.
+    fn values_current_after_step(&self) -> bool {
+        false
+    }
+
     /// The smallest time step the model resolves internally (for example its integrator step),
     /// if it has one. The plumbing refuses start, stop and communication times at which the
     /// double-precision time axis cannot resolve it ([`instance::check_resolution`]).

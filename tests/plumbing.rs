@@ -22,6 +22,7 @@ struct Dahlquist {
     panic_in_step: bool,
     warn_silently: bool,
     calculations: u32,
+    current_after_step: bool,
 }
 
 impl Default for Dahlquist {
@@ -38,6 +39,7 @@ impl Default for Dahlquist {
             panic_in_step: false,
             warn_silently: false,
             calculations: 0,
+            current_after_step: false,
         }
     }
 }
@@ -242,6 +244,9 @@ impl Slave for Dahlquist {
     fn time_resolution(&self) -> Option<f64> {
         Some(DAHLQUIST_INTERNAL_STEP)
     }
+    fn values_current_after_step(&self) -> bool {
+        self.current_after_step
+    }
 
     fn do_step(&mut self, _t: f64, h: f64, _log: &Logger) -> CallResult {
         if self.panic_in_step {
@@ -266,6 +271,12 @@ fn initialized() -> Instance<Dahlquist> {
     assert_eq!(i.call(Call::EnterInitializationMode, |i| i.enter_initialization_mode()), fmi2OK);
     assert_eq!(i.call(Call::ExitInitializationMode, |i| i.exit_initialization_mode()), fmi2OK);
     i
+}
+
+fn get_int(i: &mut Instance<Dahlquist>, vr: u32) -> i32 {
+    let mut v = [0];
+    assert_eq!(i.call(Call::GetInteger, |i| i.get_integer(&[vr], &mut v)), fmi2OK);
+    v[0]
 }
 
 fn get(i: &mut Instance<Dahlquist>, vr: u32) -> f64 {
@@ -910,5 +921,23 @@ fn status_queries_are_refused_in_the_error_state() {
         assert_eq!(shim::terminate::<Dahlquist>(c), fmi2OK);
         assert_eq!(shim::get_real_status::<Dahlquist>(c, fmi2LastSuccessfulTime, &mut t), fmi2OK);
         shim::free_instance::<Dahlquist>(c);
+    }
+}
+
+/// After a doStep the plumbing recomputes the values before the next getter, unless the model
+/// says its step left them current (`Slave::values_current_after_step`, which the plant uses to
+/// avoid evaluating its outputs twice per step); a setter makes them stale again either way.
+#[test]
+fn values_are_recomputed_after_a_step_unless_the_model_says_they_are_current() {
+    for current in [false, true] {
+        let mut i = initialized();
+        i.model.current_after_step = current;
+        let c0 = get_int(&mut i, 10);
+        assert_eq!(i.call(Call::DoStep, |i| i.do_step(0.0, 0.01)), fmi2OK);
+        let c1 = get_int(&mut i, 10);
+        assert_eq!(c1 - c0, if current { 0 } else { 1 }, "current_after_step = {current}");
+        assert_eq!(i.call(Call::SetReal, |i| i.set_real(&[2], &[0.5])), fmi2OK);
+        let c2 = get_int(&mut i, 10);
+        assert_eq!(c2 - c1, 1, "a setter must make the values stale");
     }
 }

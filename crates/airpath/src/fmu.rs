@@ -998,6 +998,11 @@ impl Slave for DieselAirPath {
         Some(self.plant.h_max)
     }
 
+    /// `do_step` ends with [`DieselAirPath::check_outputs`], which computes every output.
+    fn values_current_after_step(&self) -> bool {
+        true
+    }
+
     fn after_deserialize(&mut self) -> Result<(), String> {
         self.plant.revalidate()?;
         if !self.start_time.is_finite() {
