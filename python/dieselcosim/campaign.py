@@ -7,7 +7,9 @@ A config (see `load_config`)::
     [drive]                  # a constant operating point ...
     n_e = 1500.0
     u_delta = 120.0
-    # profile = "thesis"     # ... or a named profile / CSV file (with seed = N for "fast")
+    # profile = "thesis"     # ... or a named profile (thesis, fast, whtc) / CSV file
+    #                        #     (with seed = N for "fast")
+    # smoke_limit = true     # apply min(driver fuel, u_delta_max) to the plant (default)
     [axes]
     "plant.fault_egr_flow" = [-0.2, 0.1]
     "plant.fault_egr_flow_time" = [20.0]
@@ -19,6 +21,9 @@ Axis keys are FMU parameter names prefixed by `plant.` (DieselAirPath) or `contr
 (AirPathFTC), checked against the model descriptions (existence, causality, type, declared
 min/max) before any run starts; plus `drive.n_e`, `drive.u_delta` (constant drive only),
 `drive.seed` (seeded profiles) and `noise.seed` (sensor noise, see cosim.NOISE_SIGMA).
+`[drive] smoke_limit = false` gives the plant the driver's fuel unchanged (see cosim's smoke
+limit); it is part of the settings a resume compares (recorded only when false, so that the
+settings of a campaign with the default are those of a campaign written before the switch).
 
 Results: `DIR/results.parquet/` is a Parquet dataset directory, one row per run (run_id, one
 column per axis named as in the config, status "ok" or the error, the metrics
@@ -38,6 +43,7 @@ is retried by dask and recorded with the KilledWorker error if it keeps killing 
 from __future__ import annotations
 
 import hashlib
+import inspect
 import itertools
 import json
 import math
@@ -220,9 +226,12 @@ def load_config(path: str | pathlib.Path | None = None, text: str | None = None,
     if not isinstance(drive, dict):
         raise ConfigError("drive: must be a table (n_e, u_delta) or (profile[, seed])")
     for k in drive:
-        if k not in ("n_e", "u_delta", "profile", "seed"):
-            raise ConfigError(f"drive.{k}: unknown key (expected n_e, u_delta, profile, seed)")
+        if k not in ("n_e", "u_delta", "profile", "seed", "smoke_limit"):
+            raise ConfigError(f"drive.{k}: unknown key (expected n_e, u_delta, profile, seed, smoke_limit)")
     d: dict[str, Any] = {}
+    smoke = drive.get("smoke_limit", True)
+    if not isinstance(smoke, bool):
+        raise ConfigError(f"drive.smoke_limit: {smoke!r} is not true or false")
     if "profile" in drive:
         if "n_e" in drive or "u_delta" in drive:
             raise ConfigError("drive.profile: give either a profile or a constant n_e, u_delta, not both")
@@ -249,9 +258,17 @@ def load_config(path: str | pathlib.Path | None = None, text: str | None = None,
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
             raise ConfigError(f"drive.seed: {seed!r} is not a non-negative integer")
         d["seed"] = seed
+        needs_fmu = prof in PROFILES and "plant_fmu" in inspect.signature(PROFILES[prof]).parameters
+        if needs_fmu and "drive.seed" in axes_raw:
+            raise ConfigError(f"axes.drive.seed: the profile {prof!r} has no seed")
         if "points" not in d and "drive.seed" not in axes_raw:
-            # Resolved here, so that a profile registered only in this process reaches the workers.
-            d["points"] = _profile_points(get_profile(prof, seed, vals["duration"]))
+            # Resolved here, so that a profile registered only in this process (or built from
+            # the plant FMU, as whtc) reaches the workers.
+            try:
+                p = get_profile(prof, seed, vals["duration"], plant_fmu=pf, controller_fmu=cf)
+            except (OSError, ValueError, RuntimeError) as e:
+                raise ConfigError(f"drive.profile: {prof!r}: {e}") from None
+            d["points"] = _profile_points(p)
     else:
         if "seed" in drive:
             raise ConfigError("drive.seed: only used with a drive profile")
@@ -265,6 +282,8 @@ def load_config(path: str | pathlib.Path | None = None, text: str | None = None,
                 raise ConfigError(f"drive.{k}: missing (give drive.{k}, an axis \"drive.{k}\" or a drive.profile)")
     if "drive.seed" in axes_raw and "profile" not in d:
         raise ConfigError("axes.drive.seed: only used with a drive profile")
+    if not smoke:
+        d["smoke_limit"] = False
 
     variables = {"plant": model_variables(pf), "controller": model_variables(cf)}
     axes: dict[str, list[Any]] = {}
@@ -337,7 +356,7 @@ def run_arguments(settings: Mapping[str, Any], values: Mapping[str, Any]) -> tup
     alg = ctrl.pop("algorithm", "CESTA_L2")
     return alg, dict(scenario="F0", profile=drive_profile(settings, values), dt=settings["step"],
                      controller_params=ctrl, plant_params=plant, duration=settings["duration"],
-                     noise_seed=values.get("noise.seed"))
+                     noise_seed=values.get("noise.seed"), smoke_limit=settings["drive"].get("smoke_limit", True))
 
 
 def failed_row(error: BaseException | str, wall_s: float = math.nan) -> dict[str, Any]:

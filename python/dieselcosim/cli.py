@@ -22,6 +22,8 @@ EXAMPLE = """example config (TOML):
   [drive]
   n_e = 1500.0
   u_delta = 120.0
+  # profile = "whtc"     # instead of n_e, u_delta: thesis, fast (seed = N), whtc or a CSV file
+  # smoke_limit = false  # the driver's fuel unchanged (default true: limited to u_delta_max)
   [axes]
   "controller.algorithm" = ["CESTA_L2", "PI"]
   "plant.fault_egr_flow" = [-0.2, 0.1]
@@ -72,8 +74,9 @@ def cmd_run(a: argparse.Namespace) -> int:
         drive = {"profile": a.profile, "seed": a.seed}
         try:
             duration = a.duration if a.duration is not None else get_profile(a.profile, a.seed).duration
-        except ValueError as e:
+        except (ValueError, RuntimeError) as e:
             raise ConfigError(f"--profile: {e}") from None
+    drive["smoke_limit"] = a.smoke_limit
     cfg = load_config(data={"duration": duration, "step": a.step, "drive": drive,
                             "axes": {k: [v] for k, v in values.items()}})
     spec = next(cfg.runs())
@@ -99,8 +102,8 @@ def cmd_run(a: argparse.Namespace) -> int:
             "metrics": {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in m.items()}}
     meta["settings"]["drive"] = {k: v for k, v in meta["settings"]["drive"].items() if k != "points"}
     (out / "metrics.json").write_text(json.dumps(meta, indent=1))
-    print(f"{alg}, scenario {a.scenario}, profile {r['profile']}, {duration:g} s at {a.step * 1e3:g} ms "
-          f"({r['wall_s']:.2f} s wall), run_id {spec.run_id}:")
+    print(f"{alg}, scenario {a.scenario}, profile {r['profile']}, {duration:g} s at {a.step * 1e3:g} ms, smoke limit "
+          f"{'on' if r['smoke_limit'] else 'off'} ({r['wall_s']:.2f} s wall), run_id {spec.run_id}:")
     _print_metrics(m)
     print(f"wrote {out / 'run.csv'}, {out / 'run.png'}, {out / 'metrics.json'}")
     return 0
@@ -139,14 +142,17 @@ def parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="one closed-loop run: CSV, figure, metrics")
     r.add_argument("--algorithm", default="CESTA_L2", choices=ALGORITHMS)
     r.add_argument("--scenario", default="F0", choices=list(SCENARIOS), help="thesis fault scenario (default F0)")
-    r.add_argument("--profile", default="thesis", help="drive profile: thesis, fast, a registered name, or a CSV "
-                                                      "file time,n_e,u_delta (default thesis)")
+    r.add_argument("--profile", default="thesis", help="drive profile: thesis, fast, whtc, a registered name, or a "
+                                                      "CSV file time,n_e,u_delta (default thesis)")
     r.add_argument("--seed", type=int, default=0, help="seed of a seeded profile (fast)")
     r.add_argument("--n-e", type=float, help="constant engine speed [rpm] instead of a profile (with --u-delta)")
     r.add_argument("--u-delta", type=float, help="constant fuel [mg/cycle] instead of a profile (with --n-e)")
     r.add_argument("--duration", type=float, help="simulated time [s] (default: the profile's, 60 s if constant)")
     r.add_argument("--step", type=float, default=0.01, help="communication step [s] (default 0.01)")
     r.add_argument("--noise-seed", type=int, help="add seeded sensor noise on p_im, p_em, W_c")
+    r.add_argument("--smoke-limit", action=argparse.BooleanOptionalAction, default=True,
+                   help="apply min(driver fuel, the controller's u_delta_max) to the plant (default; "
+                        "--no-smoke-limit: the driver's fuel unchanged)")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="an FMU parameter, e.g. plant.fault_egr_leak=0.05 or controller.eps_bl=0.03 (repeatable; "
                         "overrides the scenario's)")

@@ -6,16 +6,17 @@ on). After the last breakpoint the last values hold.
 
 Named profiles come from a registry: `thesis` (the thesis's nine 20 s segments), `fast` (the
 seeded fast transient cycle `FastCycle`: 5 s at the start point, then a new target every 1-3 s,
-half of them reached by a ramp; bit for bit the cycle of `ftc::sim::FastCycle` in the Rust crate)
-and whatever is added with
-`register_profile` or by an installed package's entry point in the group
-`dieselcosim.profiles` (the hooks for `whtc`). `get_profile` also accepts a CSV file with a header
-`time,n_e,u_delta`.
+half of them reached by a ramp; bit for bit the cycle of `ftc::sim::FastCycle` in the Rust crate),
+`whtc` (the World Harmonized Transient Cycle mapped to this engine through the plant's torque,
+see `dieselcosim.whtc`) and whatever is added with `register_profile` or by an installed
+package's entry point in the group `dieselcosim.profiles`. `get_profile` also accepts a CSV file
+with a header `time,n_e,u_delta`.
 """
 
 from __future__ import annotations
 
 import csv
+import inspect
 import math
 import pathlib
 from dataclasses import dataclass, field
@@ -231,10 +232,19 @@ def fast_profile(seed: int = 0, duration: float = 180.0) -> DriveProfile:
     return FastCycle(seed, duration).profile()
 
 
+def _whtc_profile(seed: int = 0, duration: float = math.nan, plant_fmu: str | pathlib.Path | None = None,
+                  controller_fmu: str | pathlib.Path | None = None) -> DriveProfile:
+    """The WHTC mapped to this engine (`dieselcosim.whtc.whtc_profile`; seed and duration unused)."""
+    from .whtc import whtc_profile
+
+    return whtc_profile(seed, duration, plant_fmu, controller_fmu)
+
+
 #: Named profiles: name -> factory(seed, duration). Register more with `register_profile`.
 PROFILES: dict[str, Callable[[int, float], DriveProfile]] = {
     "thesis": lambda seed, duration: DriveProfile.from_segments(THESIS_SEGMENTS, "thesis"),
     "fast": fast_profile,
+    "whtc": _whtc_profile,
 }
 
 
@@ -263,12 +273,24 @@ def load_profile_plugins() -> None:
             PROFILES[ep.name] = ep.load()
 
 
-def get_profile(spec: str, seed: int = 0, duration: float = math.nan) -> DriveProfile:
-    """A named profile (see PROFILES, and `register_profile`) or a CSV file path."""
+def get_profile(spec: str, seed: int = 0, duration: float = math.nan, plant_fmu: str | pathlib.Path | None = None,
+                controller_fmu: str | pathlib.Path | None = None) -> DriveProfile:
+    """A named profile (see PROFILES, and `register_profile`) or a CSV file path. plant_fmu,
+    controller_fmu: the FMUs a profile built from the plant (whtc) uses, passed to factories
+    that take these keywords (default: fmu_path())."""
     if spec not in PROFILES:
         load_profile_plugins()
     if spec in PROFILES:
-        return PROFILES[spec](seed, 180.0 if math.isnan(duration) else duration)
+        factory = PROFILES[spec]
+        kw = {}
+        try:
+            params = inspect.signature(factory).parameters
+        except (TypeError, ValueError):
+            params = {}
+        for k, v in (("plant_fmu", plant_fmu), ("controller_fmu", controller_fmu)):
+            if v is not None and k in params:
+                kw[k] = v
+        return factory(seed, 180.0 if math.isnan(duration) else duration, **kw)
     p = pathlib.Path(spec)
     if p.suffix.lower() == ".csv" or p.exists():
         if not p.is_file():

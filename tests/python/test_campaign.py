@@ -380,3 +380,48 @@ def test_a_registered_profile_reaches_the_workers_through_the_settings(plant_fmu
             load_config(text='duration = 5.0\n[drive]\nprofile = "no_such_cycle"\n')
     finally:
         PROFILES.pop("test_ramp")
+
+
+STEP_CSV = "time,n_e,u_delta\n0,1100,60\n1,1100,60\n1,1100,210\n3,1100,210\n"
+
+
+def test_smoke_limit_switch_in_config_run_and_library(tmp_path, plant_fmu, ctrl_fmu):
+    """`[drive] smoke_limit = false` and `run --no-smoke-limit` give the run of the library's
+    smoke_limit=False; the default (true, and `--smoke-limit`) limits the fuel of a fuel step."""
+    (tmp_path / "step.csv").write_text(STEP_CSV)
+    prof = get_profile(str(tmp_path / "step.csv"))
+    lib = {on: run_metrics(closed_loop("CESTA_L2", "F0", profile=prof, duration=3.0, smoke_limit=on))
+           for on in (True, False)}
+    assert lib[True]["fuel_limited_s"] > 0.1 and lib[False]["fuel_limited_s"] == 0.0
+    assert lib[False]["lambda_O_min"] < lib[True]["lambda_O_min"]
+    base = f'duration = 3.0\n[drive]\nprofile = "{tmp_path / "step.csv"}"\n'
+    for text, on in ((base, True), (base + "smoke_limit = true\n", True), (base + "smoke_limit = false\n", False)):
+        cfg = load_config(text=text)
+        assert cfg.settings()["drive"].get("smoke_limit", True) is on
+        # Default settings are those written before the switch existed (a resume still matches).
+        assert ("smoke_limit" in cfg.settings()["drive"]) is (not on)
+        out = tmp_path / f"c{len(text)}"
+        run_campaign(cfg, out, workers=1, progress=False)
+        (row,) = _rows(out).values()
+        assert row["status"] == "ok"
+        for m, v in lib[on].items():
+            assert row[m] == v or (math.isnan(v) and math.isnan(row[m])), (on, m, row[m], v)
+    for flag, on in (("--smoke-limit", True), ("--no-smoke-limit", False)):
+        p = _cli("run", "--profile", tmp_path / "step.csv", "--duration", 3, "--out", tmp_path / flag, flag,
+                 "--no-progress")
+        assert f"smoke limit {'on' if on else 'off'}" in p.stdout, p.stdout
+        cli = json.loads((tmp_path / flag / "metrics.json").read_text())
+        assert cli["settings"]["drive"].get("smoke_limit", True) is on
+        for m, v in lib[on].items():
+            assert cli["metrics"][m] == (None if isinstance(v, float) and math.isnan(v) else v), (flag, m)
+    # Changing the switch is a change of the settings: a resume in the same directory is refused.
+    from dieselcosim.campaign import CampaignError
+
+    with pytest.raises(CampaignError, match="other duration, step or \\[drive\\]"):
+        run_campaign(load_config(text=base + "smoke_limit = false\n"), tmp_path / f"c{len(base)}", workers=1,
+                     progress=False)
+
+
+def test_smoke_limit_must_be_a_boolean(plant_fmu, ctrl_fmu):
+    with pytest.raises(ConfigError, match="drive.smoke_limit: 'no' is not true or false"):
+        load_config(text='duration = 3.0\n[drive]\nn_e = 1500.0\nu_delta = 100.0\nsmoke_limit = "no"\n')
