@@ -14,7 +14,7 @@ flow fault magnitudes x noise seeds), prints
 * the cost of one empty dask task through the same submission loop (pure scheduler overhead).
 
     .venv/bin/python scripts/bench_campaign.py --runs 200 --workers 1 2
-    .venv/bin/python scripts/bench_campaign.py --memory 500 3000 --workers 2
+    .venv/bin/python scripts/bench_campaign.py --memory 200 2000 --workers 2
     .venv/bin/python scripts/bench_campaign.py --ab     # a run in a worker vs in this process
 """
 
@@ -67,7 +67,9 @@ def empty_task_cost(workers: int, n: int = 500) -> float:
 def memory(counts: list[int], workers: int) -> None:
     """Peak memory of one 180 s run (tracemalloc, in this process) and the resident memory of
     the campaign's client process and of its worker processes over campaigns of `counts` tiny
-    runs (2 steps each, so that the count, not the run, dominates)."""
+    runs (2 steps each, so that the count, not the run, dominates): the peak, the growth from
+    the first 10 % of the runs to the end (per run), and the peak per run in flight (the client
+    submits 2 per worker + 2 at a time)."""
     import tracemalloc
 
     import psutil
@@ -86,22 +88,40 @@ def memory(counts: list[int], workers: int) -> None:
         text = CONFIG.format(duration=0.02, seeds=list(range(-(-n // 20))))
         c = load_config(text=text)
         peaks = {"client": 0, "workers": 0}
+        early: dict[str, int] = {}
+        last: dict[str, int] = {}
+        k10 = max(25, n // 10 // 25 * 25)
 
         def sample(row: dict, k: list = [0]) -> None:  # noqa: B006 - a counter
             k[0] += 1
             if k[0] % 25 == 0:
-                peaks["client"] = max(peaks["client"], me.memory_info().rss)
-                kids = sum(p.memory_info().rss for p in me.children(recursive=True) if p.is_running())
+                cl = me.memory_info().rss
+                kids = 0
+                for p in me.children(recursive=True):
+                    try:
+                        kids += p.memory_info().rss
+                    except psutil.Error:  # a process that just ended
+                        pass
+                peaks["client"] = max(peaks["client"], cl)
                 peaks["workers"] = max(peaks["workers"], kids)
+                if k[0] == k10:
+                    early.update(client=cl, workers=kids, k=k[0])
+                last.update(client=cl, workers=kids, k=k[0])
 
         base = pathlib.Path(tempfile.mkdtemp(prefix="bench-memory-"))
         try:
             s = run_campaign(c, base, workers=workers, progress=False, on_row=sample)
         finally:
             shutil.rmtree(base, ignore_errors=True)
+        runs = max(1, last["k"] - early["k"])
+        in_flight = 2 * workers + 2
         print(f"campaign of {s.ran} tiny runs on {workers} workers: client process peak RSS "
-              f"{peaks['client'] / 2**20:.0f} MiB, worker processes (all, with nannies) peak RSS "
-              f"{peaks['workers'] / 2**20:.0f} MiB")
+              f"{peaks['client'] / 2**20:.1f} MiB (growth after the first {early['k']} runs "
+              f"{(last['client'] - early['client']) / runs / 1024:.2f} KiB per run), worker processes (all, with "
+              f"nannies) peak RSS {peaks['workers'] / 2**20:.1f} MiB (growth "
+              f"{(last['workers'] - early['workers']) / runs / 1024:.2f} KiB per run); "
+              f"{(peaks['client'] + peaks['workers']) / 2**20 / in_flight:.1f} MiB per run in flight "
+              f"({in_flight} in flight)")
 
 
 def _batch(settings: dict, specs: list, rig: ClosedLoopRig | None = None) -> float:

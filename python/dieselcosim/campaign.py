@@ -63,6 +63,8 @@ from .profiles import PROFILES, DriveProfile, get_profile, load_profile_plugins
 STATUS = "status"
 WALL = "wall_s"
 FLOAT_METRICS = [m for m in RUN_METRICS if m != "false_alarm"]
+#: Entries kept in dask's developer logs while a campaign runs (see run_campaign).
+DASK_LOG_LENGTH = 16
 SPECIAL_AXES = {"drive.n_e": "Real", "drive.u_delta": "Real", "drive.seed": "Seed", "noise.seed": "Seed"}
 
 
@@ -562,6 +564,7 @@ def run_campaign(cfg: CampaignConfig, out: str | pathlib.Path, workers: int | No
         writer.compact()
         return CampaignSummary(total, skipped, 0, 0, time.perf_counter() - t0, 0, 0.0)
 
+    import dask
     from distributed import Client, LocalCluster, as_completed
 
     from ._worker import CampaignPlugin, _task
@@ -572,12 +575,26 @@ def run_campaign(cfg: CampaignConfig, out: str | pathlib.Path, workers: int | No
     t_first = t_last = t0
     ran = failed = 0
     nthreads = 0
-    if scheduler:
-        client = Client(scheduler, timeout="20s")
-    else:
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
-        client = Client(cluster)
+    # dask's developer logs (the messages a connection sent, the scheduler's transitions, the
+    # workers' stimuli) keep the last `low-level-log-length` entries, 1000 by default: with each
+    # message holding a run's task, the client process held the last ~1000 runs' tasks (about
+    # 5-10 KiB per run until the logs were full). Bounded here to DASK_LOG_LENGTH for the
+    # client, the local cluster's scheduler and its workers (the nannies pass the config on,
+    # also to restarted workers); an external scheduler keeps its own setting.
+    log_length = dask.config.get("distributed.admin.low-level-log-length", DASK_LOG_LENGTH)
+    log_cfg = dask.config.set({"distributed.admin.low-level-log-length": min(
+        DASK_LOG_LENGTH, DASK_LOG_LENGTH if log_length is None else int(log_length))})
+    log_cfg.__enter__()
+    try:
+        if scheduler:
+            client = Client(scheduler, timeout="20s")
+        else:
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address=None, silence_logs=40)
+            client = Client(cluster)
+    except BaseException:
+        log_cfg.__exit__(None, None, None)
+        raise
     bar = None
     try:
         client.register_plugin(plugin, name=CampaignPlugin.name)
@@ -641,6 +658,9 @@ def run_campaign(cfg: CampaignConfig, out: str | pathlib.Path, workers: int | No
                     pass
             client.close()
         finally:
-            if cluster is not None:
-                cluster.close()
+            try:
+                if cluster is not None:
+                    cluster.close()
+            finally:
+                log_cfg.__exit__(None, None, None)
     return CampaignSummary(total, skipped, ran, failed, time.perf_counter() - t0, nthreads, t_last - t_first)

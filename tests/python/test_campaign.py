@@ -425,3 +425,30 @@ def test_smoke_limit_switch_in_config_run_and_library(tmp_path, plant_fmu, ctrl_
 def test_smoke_limit_must_be_a_boolean(plant_fmu, ctrl_fmu):
     with pytest.raises(ConfigError, match="drive.smoke_limit: 'no' is not true or false"):
         load_config(text='duration = 3.0\n[drive]\nn_e = 1500.0\nu_delta = 100.0\nsmoke_limit = "no"\n')
+
+
+def test_the_client_keeps_no_per_run_state(tmp_path, plant_fmu, ctrl_fmu):
+    """Issue 12, memory: a campaign's client held every recent run's task (dask's developer logs
+    of the messages sent, 1000 entries by default, each message holding a run's task spec): ~5 KiB
+    per run up to the first ~2000 runs. Now the tasks alive in the client process (which also
+    hosts the local cluster's scheduler) stay at a few per run in flight, whatever the count."""
+    import gc
+
+    text = ('duration = 0.02\n[drive]\nn_e = 1500.0\nu_delta = 120.0\n[axes]\n'
+            '"controller.algorithm" = ["STA", "CESTA_L2", "ISM_ADAPTIVE", "PI"]\n'
+            '"plant.fault_egr_flow" = [-0.2, -0.1, 0.0, 0.1, 0.2]\n"noise.seed" = %s\n' % list(range(20)))
+    cfg = load_config(text=text)
+    assert cfg.n_runs == 400
+    alive = []
+
+    def probe(row, k=[0]):  # noqa: B006 - a counter
+        k[0] += 1
+        if k[0] in (100, 390):
+            gc.collect()
+            alive.append(sum(1 for o in gc.get_objects() if type(o).__name__ == "Task"
+                             and type(o).__module__.startswith("dask")))
+
+    s = run_campaign(cfg, tmp_path / "out", workers=2, progress=False, on_row=probe)
+    assert s.ran == 400 and s.failed == 0
+    # 6 runs in flight (2 per worker + 2); the logs of 16 entries on 3 connections.
+    assert alive[1] <= 80 and alive[1] <= alive[0] + 20, alive
