@@ -11,6 +11,8 @@ flow fault magnitudes x noise seeds), prints
   that does not depend on the machine's load staying the same between the measurements), and
   the scheduler overhead per run = (worker threads x campaign time - sum of the runs' own
   wall_s) / runs, i.e. the time a worker is not running a run (dask, pickling, idle);
+* the client process's CPU time per run (its share of the CPUs the workers need: the local
+  scheduler, the submission loop, the Parquet writes);
 * the cost of one empty dask task through the same submission loop (pure scheduler overhead).
 
     .venv/bin/python scripts/bench_campaign.py --runs 200 --workers 1 2
@@ -193,9 +195,14 @@ def main() -> None:
 
     base = pathlib.Path(tempfile.mkdtemp(prefix="bench-campaign-"))
     try:
+        import psutil
+
+        me = psutil.Process()
         for w in args.workers:
             out = base / f"w{w}"
+            c0 = sum(me.cpu_times()[:2])
             s = run_campaign(cfg, out, workers=w, progress=False, limit=args.runs)
+            client_cpu = sum(me.cpu_times()[:2]) - c0
             t = read_results(out)
             own = sum(t.column("wall_s").to_pylist())
             overhead = (s.workers * s.run_wall_s - own) / s.ran
@@ -203,7 +210,9 @@ def main() -> None:
                   f"efficiency {s.rate / (w * single):.2f} of {w} x single-run rate; "
                   f"worker time in runs {own / (s.workers * s.run_wall_s):.3f} (runs' own wall_s "
                   f"{own / s.ran:.3f} s), non-run time per run and worker {overhead * 1e3:.0f} ms; "
-                  f"{s.wall_s:.1f} s with the cluster's start and stop; load average {os.getloadavg()[0]:.2f}")
+                  f"{s.wall_s:.1f} s with the cluster's start and stop; client process CPU (scheduler, "
+                  f"results, with the cluster's start) {client_cpu / s.ran * 1e3:.1f} ms per run; "
+                  f"load average {os.getloadavg()[0]:.2f}")
         for w in args.workers:
             print(f"empty dask task through the same loop, {w} workers: {empty_task_cost(w) * 1e3:.2f} ms per task")
     finally:

@@ -5,11 +5,14 @@ Writes <out>/closed_loop_metrics.md and .csv (the spec §5 metrics, algorithm x 
 <out>/closed_loop_<scenario>.png (thesis-style figures: W_c and p_em against their set-points,
 u_egr and u_vgt, fault estimates against the injected faults) and
 <out>/closed_loop_<scenario>_<algorithm>.csv for the figure's algorithms, and
-<out>/ClosedLoop_F1.ssp, an SSP package of the closed loop, and <out>/fast_cycle_metrics.md:
-every algorithm on 300 s of the seeded fast transient cycle (dieselcosim.cosim.FastCycle, a
-stand-in for the WHTC whose table is not in the repository) with the smoke limit applied
-(lambda_O min, false-alarm seconds, seconds with the fuel limited, TV), and lambda_O min without
-the limit.
+<out>/ClosedLoop_F1.ssp, an SSP package of the closed loop, <out>/fast_cycle_metrics.md:
+every algorithm on 300 s of the seeded fast transient cycle (dieselcosim.cosim.FastCycle) with
+the smoke limit applied (lambda_O min, false-alarm seconds, seconds with the fuel limited, TV),
+and lambda_O min without the limit, and <out>/whtc_metrics.md: the same table over the whole
+1800 s WHTC (dieselcosim.whtc: the regulation's schedule mapped to this engine through the
+plant's torque) for CESTA_L2 and ISM_ADAPTIVE (one 1800 s run costs about ten 180 s runs, so
+the WHTC's part is kept to two algorithms with the limit on, ~8 s on an idle machine, 20 s at a
+load average of 4.5; --whtc-algorithms changes them, an empty list skips it).
 """
 
 import argparse
@@ -21,9 +24,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from dieselcosim.cosim import ALGORITHMS, SCENARIOS, FastCycle, closed_loop, format_table, metrics
+from dieselcosim.profiles import get_profile
 from dieselcosim.ssp import write_ssp
 
 FIG_ALGS = ["STA", "CESTA_L2", "ISM_ADAPTIVE"]
+#: Run over the WHTC by default: the thesis's main scheme and the adaptive one (two of issue 9's
+#: target algorithms; one 1800 s run costs 4-10 s, so that the WHTC's part stays within ~20 s).
+WHTC_ALGS = ["CESTA_L2", "ISM_ADAPTIVE"]
 
 
 def figure(runs, scen, path):
@@ -91,10 +98,26 @@ def fast_cycle_table(algorithms):
     return "\n".join(lines)
 
 
+def whtc_table(algorithms):
+    """The WHTC (1800 s) with the smoke limit on, for `algorithms`; (table, wall time [s])."""
+    t0 = time.perf_counter()
+    prof = get_profile("whtc")  # builds (or reads the cached) torque map of the plant FMU
+    lines = ["| alg | λ_O min | x_egr rms %-pt | λ_O rms | false alarm s | fuel limited s | TV egr/vgt %/s |",
+             "|---|---|---|---|---|---|---|"]
+    for alg in algorithms:
+        m = metrics(closed_loop(alg, "F0", profile=prof))
+        lines.append(f"| {alg} | {m['lambda_min']:.3f} | {m['x_egr_rms']:.2f} | {m['lambda_rms']:.3f} | "
+                     f"{m['false_alarm_s']:.2f} | {m['fuel_limited_s']:.1f} | "
+                     f"{m['TV_u_egr']:.1f}/{m['TV_u_vgt']:.1f} |")
+    return "\n".join(lines), time.perf_counter() - t0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--out", default="out")
     ap.add_argument("--algorithms", nargs="*", default=ALGORITHMS)
+    ap.add_argument("--whtc-algorithms", nargs="*", default=WHTC_ALGS,
+                    help=f"algorithms run over the WHTC (default {' '.join(WHTC_ALGS)}; none: skip it)")
     args = ap.parse_args()
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -127,6 +150,14 @@ def main():
     (out / "fast_cycle_metrics.md").write_text(
         "# Fast transient cycle (seed 2024, 300 s, fmpy, Ts = 10 ms, smoke limit lambda_min = 1.2)\n\n" + fast + "\n")
     print(fast)
+    if args.whtc_algorithms:
+        table, wall_whtc = whtc_table(args.whtc_algorithms)
+        (out / "whtc_metrics.md").write_text(
+            "# WHTC (UN R49 / GTR 4 schedule mapped to 1000-2000 rpm and to fuel through the plant's torque; "
+            f"1800 s, fmpy, Ts = 10 ms, smoke limit on)\n\n{table}\n\n{len(args.whtc_algorithms)} runs of 1800 s "
+            f"in {wall_whtc:.1f} s wall\n")
+        print(table)
+        print(f"WHTC: {len(args.whtc_algorithms)} runs of 1800 s in {wall_whtc:.1f} s wall")
     print(f"wrote {ssp} (SSP 1.0 of the closed loop, scenario F1 at 1500 rpm / 120 mg: run it with fmpy.ssp or libcosim)")
     print(f"{len(rows)} closed-loop runs of 180 s in {wall:.1f} s wall "
           f"({wall / len(rows):.2f} s per run); wrote {out}/closed_loop_*")

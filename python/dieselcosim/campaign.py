@@ -260,7 +260,10 @@ def load_config(path: str | pathlib.Path | None = None, text: str | None = None,
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
             raise ConfigError(f"drive.seed: {seed!r} is not a non-negative integer")
         d["seed"] = seed
-        needs_fmu = prof in PROFILES and "plant_fmu" in inspect.signature(PROFILES[prof]).parameters
+        try:
+            needs_fmu = prof in PROFILES and "plant_fmu" in inspect.signature(PROFILES[prof]).parameters
+        except (TypeError, ValueError):  # a factory without a signature
+            needs_fmu = False
         if needs_fmu and "drive.seed" in axes_raw:
             raise ConfigError(f"axes.drive.seed: the profile {prof!r} has no seed")
         if "points" not in d and "drive.seed" not in axes_raw:
