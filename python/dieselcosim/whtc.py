@@ -23,8 +23,9 @@ n_norm [%] and a normalised torque T_norm [%] of the full-load torque at that sp
   between; t = 0 s repeats the first row. No breakpoint counts as a step (the metrics that skip
   2 s after a step skip only the start).
 
-The torque map is the plant FMU's steady state (its `init_steady_state` initialisation) at a
-grid of n_e x u_delta with the actuators at the controller's bumpless start positions
+The torque map is the plant FMU's output M_e (docs/plant-model.md, "Engine torque", Q1-Q4) in
+its steady state (its `init_steady_state` initialisation, docs/plant-model.md) at a grid of
+n_e x u_delta with the actuators at the controller's bumpless start positions
 (AirPathFTC's `u_egr_start`, `u_vgt_start`: 40 %, 25 %), which are also the actuator positions
 of the closed loop's steady state wherever the set-points are reachable: the torque the engine
 gives when the air path is where the controller holds it. It is built once per plant FMU
