@@ -11,8 +11,9 @@ the smoke limit applied (lambda_O min, false-alarm seconds, seconds with the fue
 and lambda_O min without the limit, and <out>/whtc_metrics.md: the same table over the whole
 1800 s WHTC (dieselcosim.whtc: the regulation's schedule mapped to this engine through the
 plant's torque) for CESTA_L2 and ISM_ADAPTIVE (one 1800 s run costs about ten 180 s runs, so
-the WHTC's part is kept to two algorithms with the limit on, ~8 s on an idle machine, 20 s at a
-load average of 4.5; --whtc-algorithms changes them, an empty list skips it).
+the WHTC's part is kept to two algorithms with the limit on: measured 20 s at a load average of
+4.5 and 29 s at 8.5 on the shared 2-CPU machine, ~8 s expected idle at 0.4 s per 180 s run;
+--whtc-algorithms changes them, an empty list skips it).
 """
 
 import argparse
