@@ -11,10 +11,12 @@ flow fault magnitudes x noise seeds), prints
   that does not depend on the machine's load staying the same between the measurements), and
   the scheduler overhead per run = (worker threads x campaign time - sum of the runs' own
   wall_s) / runs, i.e. the time a worker is not running a run (dask, pickling, idle);
+* the client process's CPU time per run (its share of the CPUs the workers need: the local
+  scheduler, the submission loop, the Parquet writes);
 * the cost of one empty dask task through the same submission loop (pure scheduler overhead).
 
     .venv/bin/python scripts/bench_campaign.py --runs 200 --workers 1 2
-    .venv/bin/python scripts/bench_campaign.py --memory 500 3000 --workers 2
+    .venv/bin/python scripts/bench_campaign.py --memory 200 2000 --workers 2
     .venv/bin/python scripts/bench_campaign.py --ab     # a run in a worker vs in this process
 """
 
@@ -67,7 +69,9 @@ def empty_task_cost(workers: int, n: int = 500) -> float:
 def memory(counts: list[int], workers: int) -> None:
     """Peak memory of one 180 s run (tracemalloc, in this process) and the resident memory of
     the campaign's client process and of its worker processes over campaigns of `counts` tiny
-    runs (2 steps each, so that the count, not the run, dominates)."""
+    runs (2 steps each, so that the count, not the run, dominates): the peak, the growth from
+    the first 10 % of the runs to the end (per run), and the peak per run in flight (the client
+    submits 2 per worker + 2 at a time)."""
     import tracemalloc
 
     import psutil
@@ -86,22 +90,40 @@ def memory(counts: list[int], workers: int) -> None:
         text = CONFIG.format(duration=0.02, seeds=list(range(-(-n // 20))))
         c = load_config(text=text)
         peaks = {"client": 0, "workers": 0}
+        early: dict[str, int] = {}
+        last: dict[str, int] = {}
+        k10 = max(25, n // 10 // 25 * 25)
 
         def sample(row: dict, k: list = [0]) -> None:  # noqa: B006 - a counter
             k[0] += 1
             if k[0] % 25 == 0:
-                peaks["client"] = max(peaks["client"], me.memory_info().rss)
-                kids = sum(p.memory_info().rss for p in me.children(recursive=True) if p.is_running())
+                cl = me.memory_info().rss
+                kids = 0
+                for p in me.children(recursive=True):
+                    try:
+                        kids += p.memory_info().rss
+                    except psutil.Error:  # a process that just ended
+                        pass
+                peaks["client"] = max(peaks["client"], cl)
                 peaks["workers"] = max(peaks["workers"], kids)
+                if k[0] == k10:
+                    early.update(client=cl, workers=kids, k=k[0])
+                last.update(client=cl, workers=kids, k=k[0])
 
         base = pathlib.Path(tempfile.mkdtemp(prefix="bench-memory-"))
         try:
             s = run_campaign(c, base, workers=workers, progress=False, on_row=sample)
         finally:
             shutil.rmtree(base, ignore_errors=True)
+        runs = max(1, last["k"] - early["k"])
+        in_flight = 2 * workers + 2
         print(f"campaign of {s.ran} tiny runs on {workers} workers: client process peak RSS "
-              f"{peaks['client'] / 2**20:.0f} MiB, worker processes (all, with nannies) peak RSS "
-              f"{peaks['workers'] / 2**20:.0f} MiB")
+              f"{peaks['client'] / 2**20:.1f} MiB (growth after the first {early['k']} runs "
+              f"{(last['client'] - early['client']) / runs / 1024:.2f} KiB per run), worker processes (all, with "
+              f"nannies) peak RSS {peaks['workers'] / 2**20:.1f} MiB (growth "
+              f"{(last['workers'] - early['workers']) / runs / 1024:.2f} KiB per run); "
+              f"{(peaks['client'] + peaks['workers']) / 2**20 / in_flight:.1f} MiB per run in flight "
+              f"({in_flight} in flight)")
 
 
 def _batch(settings: dict, specs: list, rig: ClosedLoopRig | None = None) -> float:
@@ -173,9 +195,14 @@ def main() -> None:
 
     base = pathlib.Path(tempfile.mkdtemp(prefix="bench-campaign-"))
     try:
+        import psutil
+
+        me = psutil.Process()
         for w in args.workers:
             out = base / f"w{w}"
+            c0 = sum(me.cpu_times()[:2])
             s = run_campaign(cfg, out, workers=w, progress=False, limit=args.runs)
+            client_cpu = sum(me.cpu_times()[:2]) - c0
             t = read_results(out)
             own = sum(t.column("wall_s").to_pylist())
             overhead = (s.workers * s.run_wall_s - own) / s.ran
@@ -183,7 +210,9 @@ def main() -> None:
                   f"efficiency {s.rate / (w * single):.2f} of {w} x single-run rate; "
                   f"worker time in runs {own / (s.workers * s.run_wall_s):.3f} (runs' own wall_s "
                   f"{own / s.ran:.3f} s), non-run time per run and worker {overhead * 1e3:.0f} ms; "
-                  f"{s.wall_s:.1f} s with the cluster's start and stop; load average {os.getloadavg()[0]:.2f}")
+                  f"{s.wall_s:.1f} s with the cluster's start and stop; client process CPU (scheduler, "
+                  f"results, with the cluster's start) {client_cpu / s.ran * 1e3:.1f} ms per run; "
+                  f"load average {os.getloadavg()[0]:.2f}")
         for w in args.workers:
             print(f"empty dask task through the same loop, {w} workers: {empty_task_cost(w) * 1e3:.2f} ms per task")
     finally:

@@ -7,7 +7,9 @@ A config (see `load_config`)::
     [drive]                  # a constant operating point ...
     n_e = 1500.0
     u_delta = 120.0
-    # profile = "thesis"     # ... or a named profile / CSV file (with seed = N for "fast")
+    # profile = "thesis"     # ... or a named profile (thesis, fast, whtc) / CSV file
+    #                        #     (with seed = N for "fast")
+    # smoke_limit = true     # apply min(driver fuel, u_delta_max) to the plant (default)
     [axes]
     "plant.fault_egr_flow" = [-0.2, 0.1]
     "plant.fault_egr_flow_time" = [20.0]
@@ -19,6 +21,9 @@ Axis keys are FMU parameter names prefixed by `plant.` (DieselAirPath) or `contr
 (AirPathFTC), checked against the model descriptions (existence, causality, type, declared
 min/max) before any run starts; plus `drive.n_e`, `drive.u_delta` (constant drive only),
 `drive.seed` (seeded profiles) and `noise.seed` (sensor noise, see cosim.NOISE_SIGMA).
+`[drive] smoke_limit = false` gives the plant the driver's fuel unchanged (see cosim's smoke
+limit); it is part of the settings a resume compares (recorded only when false, so that the
+settings of a campaign with the default are those of a campaign written before the switch).
 
 Results: `DIR/results.parquet/` is a Parquet dataset directory, one row per run (run_id, one
 column per axis named as in the config, status "ok" or the error, the metrics
@@ -38,6 +43,7 @@ is retried by dask and recorded with the KilledWorker error if it keeps killing 
 from __future__ import annotations
 
 import hashlib
+import inspect
 import itertools
 import json
 import math
@@ -57,6 +63,8 @@ from .profiles import PROFILES, DriveProfile, get_profile, load_profile_plugins
 STATUS = "status"
 WALL = "wall_s"
 FLOAT_METRICS = [m for m in RUN_METRICS if m != "false_alarm"]
+#: Entries kept in dask's developer logs while a campaign runs (see run_campaign).
+DASK_LOG_LENGTH = 16
 SPECIAL_AXES = {"drive.n_e": "Real", "drive.u_delta": "Real", "drive.seed": "Seed", "noise.seed": "Seed"}
 
 
@@ -220,9 +228,12 @@ def load_config(path: str | pathlib.Path | None = None, text: str | None = None,
     if not isinstance(drive, dict):
         raise ConfigError("drive: must be a table (n_e, u_delta) or (profile[, seed])")
     for k in drive:
-        if k not in ("n_e", "u_delta", "profile", "seed"):
-            raise ConfigError(f"drive.{k}: unknown key (expected n_e, u_delta, profile, seed)")
+        if k not in ("n_e", "u_delta", "profile", "seed", "smoke_limit"):
+            raise ConfigError(f"drive.{k}: unknown key (expected n_e, u_delta, profile, seed, smoke_limit)")
     d: dict[str, Any] = {}
+    smoke = drive.get("smoke_limit", True)
+    if not isinstance(smoke, bool):
+        raise ConfigError(f"drive.smoke_limit: {smoke!r} is not true or false")
     if "profile" in drive:
         if "n_e" in drive or "u_delta" in drive:
             raise ConfigError("drive.profile: give either a profile or a constant n_e, u_delta, not both")
@@ -249,9 +260,20 @@ def load_config(path: str | pathlib.Path | None = None, text: str | None = None,
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
             raise ConfigError(f"drive.seed: {seed!r} is not a non-negative integer")
         d["seed"] = seed
+        try:
+            needs_fmu = prof in PROFILES and "plant_fmu" in inspect.signature(PROFILES[prof]).parameters
+        except (TypeError, ValueError):  # a factory without a signature
+            needs_fmu = False
+        if needs_fmu and "drive.seed" in axes_raw:
+            raise ConfigError(f"axes.drive.seed: the profile {prof!r} has no seed")
         if "points" not in d and "drive.seed" not in axes_raw:
-            # Resolved here, so that a profile registered only in this process reaches the workers.
-            d["points"] = _profile_points(get_profile(prof, seed, vals["duration"]))
+            # Resolved here, so that a profile registered only in this process (or built from
+            # the plant FMU, as whtc) reaches the workers.
+            try:
+                p = get_profile(prof, seed, vals["duration"], plant_fmu=pf, controller_fmu=cf)
+            except (OSError, ValueError, RuntimeError) as e:
+                raise ConfigError(f"drive.profile: {prof!r}: {e}") from None
+            d["points"] = _profile_points(p)
     else:
         if "seed" in drive:
             raise ConfigError("drive.seed: only used with a drive profile")
@@ -265,6 +287,8 @@ def load_config(path: str | pathlib.Path | None = None, text: str | None = None,
                 raise ConfigError(f"drive.{k}: missing (give drive.{k}, an axis \"drive.{k}\" or a drive.profile)")
     if "drive.seed" in axes_raw and "profile" not in d:
         raise ConfigError("axes.drive.seed: only used with a drive profile")
+    if not smoke:
+        d["smoke_limit"] = False
 
     variables = {"plant": model_variables(pf), "controller": model_variables(cf)}
     axes: dict[str, list[Any]] = {}
@@ -337,7 +361,7 @@ def run_arguments(settings: Mapping[str, Any], values: Mapping[str, Any]) -> tup
     alg = ctrl.pop("algorithm", "CESTA_L2")
     return alg, dict(scenario="F0", profile=drive_profile(settings, values), dt=settings["step"],
                      controller_params=ctrl, plant_params=plant, duration=settings["duration"],
-                     noise_seed=values.get("noise.seed"))
+                     noise_seed=values.get("noise.seed"), smoke_limit=settings["drive"].get("smoke_limit", True))
 
 
 def failed_row(error: BaseException | str, wall_s: float = math.nan) -> dict[str, Any]:
@@ -543,6 +567,7 @@ def run_campaign(cfg: CampaignConfig, out: str | pathlib.Path, workers: int | No
         writer.compact()
         return CampaignSummary(total, skipped, 0, 0, time.perf_counter() - t0, 0, 0.0)
 
+    import dask
     from distributed import Client, LocalCluster, as_completed
 
     from ._worker import CampaignPlugin, _task
@@ -553,12 +578,26 @@ def run_campaign(cfg: CampaignConfig, out: str | pathlib.Path, workers: int | No
     t_first = t_last = t0
     ran = failed = 0
     nthreads = 0
-    if scheduler:
-        client = Client(scheduler, timeout="20s")
-    else:
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
-        client = Client(cluster)
+    # dask's developer logs (the messages a connection sent, the scheduler's transitions, the
+    # workers' stimuli) keep the last `low-level-log-length` entries, 1000 by default: with each
+    # message holding a run's task, the client process held the last ~1000 runs' tasks (about
+    # 5-10 KiB per run until the logs were full). Bounded here to DASK_LOG_LENGTH for the
+    # client, the local cluster's scheduler and its workers (the nannies pass the config on,
+    # also to restarted workers); an external scheduler keeps its own setting.
+    log_length = dask.config.get("distributed.admin.low-level-log-length", DASK_LOG_LENGTH)
+    log_cfg = dask.config.set({"distributed.admin.low-level-log-length": min(
+        DASK_LOG_LENGTH, DASK_LOG_LENGTH if log_length is None else int(log_length))})
+    log_cfg.__enter__()
+    try:
+        if scheduler:
+            client = Client(scheduler, timeout="20s")
+        else:
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address=None, silence_logs=40)
+            client = Client(cluster)
+    except BaseException:
+        log_cfg.__exit__(None, None, None)
+        raise
     bar = None
     try:
         client.register_plugin(plugin, name=CampaignPlugin.name)
@@ -622,6 +661,9 @@ def run_campaign(cfg: CampaignConfig, out: str | pathlib.Path, workers: int | No
                     pass
             client.close()
         finally:
-            if cluster is not None:
-                cluster.close()
+            try:
+                if cluster is not None:
+                    cluster.close()
+            finally:
+                log_cfg.__exit__(None, None, None)
     return CampaignSummary(total, skipped, ran, failed, time.perf_counter() - t0, nthreads, t_last - t_first)
