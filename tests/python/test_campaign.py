@@ -319,7 +319,7 @@ def test_profiles():
     assert ne[1999] == 1500.0 and ud[1999] == 120.0 and ud[2000] == 160.0 and ne[17999] == 1200.0
     f1, f2, f3 = fast_profile(3, 60.0), fast_profile(3, 60.0), fast_profile(4, 60.0)
     assert f1 == f2 and f1 != f3 and f1.duration == 60.0
-    # The fast profile is the FastCycle (the Rust crate's ftc::sim::FastCycle): every target
+    # The fast profile is the FastCycle (the Rust crate's ftc_design::sim::FastCycle): every target
     # change a step time, 5 s at the start, then 1-3 s per target, steps and ramps.
     cyc = FastCycle(3, 60.0)
     starts = cyc.starts()
@@ -380,3 +380,75 @@ def test_a_registered_profile_reaches_the_workers_through_the_settings(plant_fmu
             load_config(text='duration = 5.0\n[drive]\nprofile = "no_such_cycle"\n')
     finally:
         PROFILES.pop("test_ramp")
+
+
+STEP_CSV = "time,n_e,u_delta\n0,1100,60\n1,1100,60\n1,1100,210\n3,1100,210\n"
+
+
+def test_smoke_limit_switch_in_config_run_and_library(tmp_path, plant_fmu, ctrl_fmu):
+    """`[drive] smoke_limit = false` and `run --no-smoke-limit` give the run of the library's
+    smoke_limit=False; the default (true, and `--smoke-limit`) limits the fuel of a fuel step."""
+    (tmp_path / "step.csv").write_text(STEP_CSV)
+    prof = get_profile(str(tmp_path / "step.csv"))
+    lib = {on: run_metrics(closed_loop("CESTA_L2", "F0", profile=prof, duration=3.0, smoke_limit=on))
+           for on in (True, False)}
+    assert lib[True]["fuel_limited_s"] > 0.1 and lib[False]["fuel_limited_s"] == 0.0
+    assert lib[False]["lambda_O_min"] < lib[True]["lambda_O_min"]
+    base = f'duration = 3.0\n[drive]\nprofile = "{tmp_path / "step.csv"}"\n'
+    for text, on in ((base, True), (base + "smoke_limit = true\n", True), (base + "smoke_limit = false\n", False)):
+        cfg = load_config(text=text)
+        assert cfg.settings()["drive"].get("smoke_limit", True) is on
+        # Default settings are those written before the switch existed (a resume still matches).
+        assert ("smoke_limit" in cfg.settings()["drive"]) is (not on)
+        out = tmp_path / f"c{len(text)}"
+        run_campaign(cfg, out, workers=1, progress=False)
+        (row,) = _rows(out).values()
+        assert row["status"] == "ok"
+        for m, v in lib[on].items():
+            assert row[m] == v or (math.isnan(v) and math.isnan(row[m])), (on, m, row[m], v)
+    for flag, on in (("--smoke-limit", True), ("--no-smoke-limit", False)):
+        p = _cli("run", "--profile", tmp_path / "step.csv", "--duration", 3, "--out", tmp_path / flag, flag,
+                 "--no-progress")
+        assert f"smoke limit {'on' if on else 'off'}" in p.stdout, p.stdout
+        cli = json.loads((tmp_path / flag / "metrics.json").read_text())
+        assert cli["settings"]["drive"].get("smoke_limit", True) is on
+        for m, v in lib[on].items():
+            assert cli["metrics"][m] == (None if isinstance(v, float) and math.isnan(v) else v), (flag, m)
+    # Changing the switch is a change of the settings: a resume in the same directory is refused.
+    from dieselcosim.campaign import CampaignError
+
+    with pytest.raises(CampaignError, match="other duration, step or \\[drive\\]"):
+        run_campaign(load_config(text=base + "smoke_limit = false\n"), tmp_path / f"c{len(base)}", workers=1,
+                     progress=False)
+
+
+def test_smoke_limit_must_be_a_boolean(plant_fmu, ctrl_fmu):
+    with pytest.raises(ConfigError, match="drive.smoke_limit: 'no' is not true or false"):
+        load_config(text='duration = 3.0\n[drive]\nn_e = 1500.0\nu_delta = 100.0\nsmoke_limit = "no"\n')
+
+
+def test_the_client_keeps_no_per_run_state(tmp_path, plant_fmu, ctrl_fmu):
+    """Issue 12, memory: a campaign's client held every recent run's task (dask's developer logs
+    of the messages sent, 1000 entries by default, each message holding a run's task spec): ~5 KiB
+    per run up to the first ~2000 runs. Now the tasks alive in the client process (which also
+    hosts the local cluster's scheduler) stay at a few per run in flight, whatever the count."""
+    import gc
+
+    text = ('duration = 0.02\n[drive]\nn_e = 1500.0\nu_delta = 120.0\n[axes]\n'
+            '"controller.algorithm" = ["STA", "CESTA_L2", "ISM_ADAPTIVE", "PI"]\n'
+            '"plant.fault_egr_flow" = [-0.2, -0.1, 0.0, 0.1, 0.2]\n"noise.seed" = %s\n' % list(range(20)))
+    cfg = load_config(text=text)
+    assert cfg.n_runs == 400
+    alive = []
+
+    def probe(row, k=[0]):  # noqa: B006 - a counter
+        k[0] += 1
+        if k[0] in (100, 390):
+            gc.collect()
+            alive.append(sum(1 for o in gc.get_objects() if type(o).__name__ == "Task"
+                             and type(o).__module__.startswith("dask")))
+
+    s = run_campaign(cfg, tmp_path / "out", workers=2, progress=False, on_row=probe)
+    assert s.ran == 400 and s.failed == 0
+    # 6 runs in flight (2 per worker + 2); the logs of 16 entries on 3 connections.
+    assert alive[1] <= 80 and alive[1] <= alive[0] + 20, alive

@@ -9,9 +9,9 @@
 
 use airpath::Faults;
 
-use crate::diagnosis::Class;
-use crate::params::{Algorithm, Params};
 use crate::sim::{Drive, FastCycle, Noise, RunConfig, Sample, Segment, run_cfg};
+use ftc::diagnosis::Class;
+use ftc::params::{Algorithm, Params};
 
 /// The benchmark's classes and magnitudes (stuck faults: the direction of the u_δ step, ±1).
 pub const CASES: [(Class, [f64; 2]); 8] = [
@@ -45,7 +45,7 @@ pub fn faults(class: Class, mag: f64, t0: f64) -> Faults {
 }
 
 /// The residual that carries class `class` most directly, as an index of
-/// [`crate::diagnosis::residuals::NAMES`].
+/// [`ftc::diagnosis::residuals::NAMES`].
 pub fn main_residual(class: Class) -> usize {
     match class {
         Class::EGR_FLOW | Class::EGR_LEAK | Class::EGR_STUCK => 3,

@@ -1,13 +1,13 @@
 //! Diagnosis targets of issue 10 on a seeded subset of the benchmark (docs/diagnosis.md#benchmark;
-//! the full benchmark is `cargo run --release -p ftc --example diagnosis`): three algorithms,
+//! the full benchmark is `cargo run --release -p ftc-design --example diagnosis`): three algorithms,
 //! four envelope points, every fault class at its first magnitude, onset 10 s, with sensor
 //! noise; plus fault-free runs on the thesis profile and a fast cycle with noise. About 20 s in
 //! release.
 
-use ftc::diag_bench::{CASES, Res, first_alarm, run_case};
 use ftc::diagnosis::Class;
-use ftc::sim::{Drive, FastCycle, Noise, RunConfig, run_cfg};
 use ftc::{Algorithm, Params};
+use ftc_design::diag_bench::{CASES, Res, first_alarm, run_case};
+use ftc_design::sim::{Drive, FastCycle, Noise, RunConfig, run_cfg};
 
 const ALGS: [Algorithm; 3] = [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE, Algorithm::STA];
 const POINTS: [(f64, f64); 4] = [(1000.0, 130.0), (1500.0, 50.0), (1500.0, 210.0), (2000.0, 130.0)];

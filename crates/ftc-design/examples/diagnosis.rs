@@ -10,12 +10,12 @@
 //! moves, and the flow-gain/leak/stuck hypotheses of a path are told apart only by a change of
 //! the valve flow (docs/diagnosis.md#isolability).
 //!
-//! `cargo run --release -p ftc --example diagnosis [-- --algs CESTA_L2,STA] [--quick]`
+//! `cargo run --release -p ftc-design --example diagnosis [-- --algs CESTA_L2,STA] [--quick]`
 
-use ftc::diag_bench::{CASES, Res, first_alarm, quantile as pct, run_case};
 use ftc::diagnosis::Class;
-use ftc::sim::{Drive, FastCycle, Noise, RunConfig, run_cfg};
 use ftc::{Algorithm, Params};
+use ftc_design::diag_bench::{CASES, Res, first_alarm, quantile as pct, run_case};
+use ftc_design::sim::{Drive, FastCycle, Noise, RunConfig, run_cfg};
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().collect();

@@ -3,13 +3,13 @@
 //! grid (with operating-point steps), the fast cycle and the thesis profile, for every
 //! algorithm, and prints the false alarms the current defaults give.
 //!
-//! `cargo run --release -p ftc --example diag_thresholds [-- --quick]`
+//! `cargo run --release -p ftc-design --example diag_thresholds [-- --quick]`
 
 use ftc::diagnosis::Class;
 use ftc::diagnosis::cusum::Cusum;
 use ftc::diagnosis::residuals::{N_RES, NAMES};
-use ftc::sim::{Drive, FastCycle, Noise, RunConfig, Segment, run_cfg};
 use ftc::{Algorithm, Params};
+use ftc_design::sim::{Drive, FastCycle, Noise, RunConfig, Segment, run_cfg};
 
 fn main() -> Result<(), String> {
     let quick = std::env::args().any(|a| a == "--quick");
@@ -57,7 +57,7 @@ fn main() -> Result<(), String> {
             for k in 0..N_RES {
                 max_g[k] = max_g[k].max(g_run[k]);
             }
-            let bad: Vec<&ftc::sim::Sample> = tr.iter().filter(|s| s.diagnosis != Class::NONE).collect();
+            let bad: Vec<&ftc_design::sim::Sample> = tr.iter().filter(|s| s.diagnosis != Class::NONE).collect();
             if !bad.is_empty() {
                 alarmed += 1;
                 println!(
