@@ -855,6 +855,18 @@ mod tests {
         Controller::new(Params::default(), PlantParams::default()).unwrap().revalidate().unwrap();
     }
 
+    /// The diagnosis Enumeration is an item (1 = NONE) already before the first sample, and a
+    /// restored state with an inconsistent code is refused.
+    #[test]
+    fn diagnosis_code_is_an_item_before_the_first_sample() {
+        let c = Controller::new(Params::default(), PlantParams::default()).unwrap();
+        assert_eq!(c.output().diagnosis_code, 1);
+        let mut c = sampled();
+        assert_eq!(c.output().diagnosis, Class::NONE);
+        c.out.diagnosis_code = 0;
+        assert!(c.revalidate().unwrap_err().contains("diagnosis_code"));
+    }
+
     /// A non-finite observer state after a sample is reported by the post-sample check.
     #[test]
     fn check_finite_covers_the_smoke_observer() {
