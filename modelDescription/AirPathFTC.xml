@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{966dc7e0-e71d-94b0-a4c1-270b0deeb1ab}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{626f7bb4-5ed2-6632-6f4e-14a651eb091f}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -319,7 +319,7 @@
     <ScalarVariable name="rate_vgt" valueReference="353" description="Slew-rate limit of the VGT command [%/s] (0 = off)" causality="parameter" variability="fixed">
       <Real min="0" max="1000000" start="100"/>
     </ScalarVariable>
-    <ScalarVariable name="freeze_all" valueReference="354" description="Freeze both fault estimates while either actuator is saturated" causality="parameter" variability="fixed">
+    <ScalarVariable name="freeze_all" valueReference="354" description="Under saturation adapt only from the served row, and freeze both fault estimates during set-point transients" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
     <ScalarVariable name="cesta_k1[1]" valueReference="355" description="STA gain k1 of CESTA / CESTA_L2, W_c channel" causality="parameter" variability="fixed">

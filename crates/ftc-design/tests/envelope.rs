@@ -42,12 +42,13 @@ fn no_limit_cycle_at_constant_operating_points() {
     }
 }
 
-/// Under ±20 % EGR and ±12 % VGT flow faults the settled command stays smooth (≤ 3 %).
-/// ISM_ADAPTIVE is not asserted here: at 2000 rpm / 210 mg under a +12 % VGT over-flow its EGR
-/// command still swings by ≈ 11 % peak-to-peak (open, see the envelope example's table).
+/// Under ±20 % EGR and ±12 % VGT flow faults the settled command stays smooth (≤ 3 %), for
+/// the three recommended designs. ISM_ADAPTIVE at 2000 rpm / 210 mg under a +12 % VGT
+/// over-flow swung by ≈ 11 % peak-to-peak before the reallocation took the VGT at its limit
+/// first and the estimates adapted from the served row under saturation.
 #[test]
 fn no_limit_cycle_under_flow_faults() {
-    for alg in [Algorithm::CESTA_L2, Algorithm::VGSTA] {
+    for alg in ALGS {
         for op in [(1000.0, 50.0), (1500.0, 130.0), (2000.0, 210.0)] {
             for (fe, fv) in [(0.2, 0.0), (-0.2, 0.0), (0.0, 0.12), (0.0, -0.12)] {
                 let f =

@@ -10,7 +10,7 @@
 //! is saturated, with
 //! * CESTA (6.13), MIMO: w = K2 sgn(s);
 //! * CESTA_L2 (Lyapunov-2, thesis §6.3.1.2, spec CESTA_ALT): w = K1 |s|^½ sgn s − z;
-//! * ISMA (6.47): w = sgn(s).
+//! * ISMA (6.47), scaled: w = M |s|^½ sgn s (docs/controller.md#ism-adaptation-weight).
 
 /// One sample of the normalised gradient law (Euler, step `h`).
 #[allow(clippy::too_many_arguments)]

@@ -187,6 +187,33 @@ pub struct Controller {
     out: Output,
 }
 
+/// Which estimates adapt, and with which regressor weights, while an actuator is saturated
+/// (docs/controller.md#anti-windup, "Estimates under saturation"). The row of a saturated
+/// actuator is not served (the reallocation gives it up), so its sliding variable carries no
+/// fault information: with `freeze_all` that row is dropped from the weights and only the
+/// saturated actuator's estimate freezes, except during a set-point transient (`transient`),
+/// where both freeze because the large-signal model error would be learnt as a fault. Without
+/// `freeze_all`, each estimate freezes with its own actuator and both rows are used.
+pub(crate) fn saturated_adaptation(
+    sat: [i8; 2],
+    w: [f64; 2],
+    freeze_all: bool,
+    transient: bool,
+) -> ([bool; 2], [f64; 2]) {
+    let own = [sat[0] != 0, sat[1] != 0];
+    if !freeze_all {
+        return (own, w);
+    }
+    if own[0] || own[1] {
+        if transient {
+            return ([true, true], w);
+        }
+        let w = [if own[0] { 0.0 } else { w[0] }, if own[1] { 0.0 } else { w[1] }];
+        return (own, w);
+    }
+    ([false, false], w)
+}
+
 /// Checks the plant parameters the controller is built on: [`PlantParams::validate`] and
 /// what the controller's own formulas need beyond it (BSR_opt > 0 for the η_tm clamp of
 /// plant V3, an EGR dead time of at most [`crate::fdi::TAU_DEGR_MAX`] for the bounded replica).
@@ -567,7 +594,19 @@ impl Controller {
         };
         pe = stick(pe, self.prev_sat[0], p.u_egr_min, p.u_egr_max);
         pv = stick(pv, self.prev_sat[1], p.u_vgt_min, p.u_vgt_max);
-        if pe.sat != 0 {
+        // With fault compensation, a VGT at a range limit takes precedence over an EGR that is
+        // only slew-rate limited: the decoupled EGR position is then not realisable, and
+        // choosing the reallocation by the rate-limited EGR made the mode, and the EGR command,
+        // alternate from sample to sample (±rate·Ts) while the estimates could not adapt. The
+        // EGR serves the W_c row with the VGT's flow (1 + Δ̂2)·W_nom, which is only right with
+        // the estimate; the non-adaptive laws keep the EGR-first order (measured:
+        // docs/controller.md#anti-windup).
+        let at_limit = |q: Position, lo: f64, hi: f64| q.sat != 0 && (q.raw <= lo || q.raw >= hi);
+        let vgt_first = adaptive
+            && pe.sat != 0
+            && at_limit(pv, p.u_vgt_min, p.u_vgt_max)
+            && !at_limit(pe, p.u_egr_min, p.u_egr_max);
+        if pe.sat != 0 && !vgt_first {
             // EGR saturated: the VGT serves the p_em row with the EGR flow really obtained.
             let u1 = (1.0 + d[0]) * egr_flow(pp, pe.pos, op.p_im, op.p_em, op.T_em) + leak_c;
             u[0] = u1;
@@ -594,11 +633,12 @@ impl Controller {
             let phi = regressor(&red.g, w_nom);
             let w = match p.algorithm {
                 Algorithm::CESTA => [k2v[0] * law[0].sign, k2v[1] * law[1].sign],
-                Algorithm::CESTA_L2 => [law[0].w_l2, law[1].w_l2],
-                _ => [law[0].sign, law[1].sign],
+                // CESTA_L2: K1|s|^½ sgn s − z; ISM_ADAPTIVE: M|s|^½ sgn s, the term that carries
+                // the compensation (docs/controller.md#adaptive-fault-estimation).
+                _ => [law[0].w_l2, law[1].w_l2],
             };
-            let any = sat[0] != 0 || sat[1] != 0;
-            let mut frozen = if p.freeze_all { [any, any] } else { [sat[0] != 0, sat[1] != 0] };
+            let transient = t - self.last_step < p.fdi_gate - 1e-9;
+            let (mut frozen, w) = saturated_adaptation(sat, w, p.freeze_all, transient);
             // A suspected, not yet confirmed leak must not be learnt as a multiplicative fault.
             let tune = LeakTuning {
                 window: p.leak_window,
@@ -749,6 +789,18 @@ mod tests {
         }
         // A fresh controller (nothing sampled, observer not primed) is valid.
         Controller::new(Params::default(), PlantParams::default()).unwrap().revalidate().unwrap();
+    }
+
+    /// Under saturation only the served row drives the estimates, and only outside set-point
+    /// transients; without saturation nothing freezes.
+    #[test]
+    fn saturated_adaptation_drops_the_unserved_row() {
+        let w = [0.3, -0.2];
+        assert_eq!(saturated_adaptation([0, 0], w, true, true), ([false, false], w));
+        assert_eq!(saturated_adaptation([-1, 0], w, true, false), ([true, false], [0.0, -0.2]));
+        assert_eq!(saturated_adaptation([0, 1], w, true, false), ([false, true], [0.3, 0.0]));
+        assert_eq!(saturated_adaptation([0, 1], w, true, true), ([true, true], w));
+        assert_eq!(saturated_adaptation([0, 1], w, false, true), ([false, true], w));
     }
 
     /// A non-finite observer state after a sample is reported by the post-sample check.

@@ -642,7 +642,7 @@ pub static VARIABLES: &[Var<AirPathFTC>] = &[
     Var {
         vr: 354,
         name: "freeze_all",
-        description: "Freeze both fault estimates while either actuator is saturated",
+        description: "Under saturation adapt only from the served row, and freeze both fault estimates during set-point transients",
         causality: Causality::Parameter,
         variability: Variability::Fixed,
         kind: Kind::Boolean {

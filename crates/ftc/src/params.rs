@@ -193,8 +193,9 @@ pub struct Params {
     pub rate_egr: f64,
     /// Slew-rate limit of the VGT command (0 = off) [%/s].
     pub rate_vgt: f64,
-    /// Freeze both estimates while either actuator is saturated (the MIMO regressor is then
-    /// not valid for the unsaturated channel either).
+    /// While an actuator is saturated: freeze its estimate and drop its (unserved) row from the
+    /// adaptation, and freeze both estimates during set-point transients
+    /// (`controller::saturated_adaptation`); false: each estimate freezes with its actuator.
     pub freeze_all: bool,
     /// Smoke limit: the lowest oxygen/fuel ratio λ_O the fuel limit `u_delta_max` allows [-].
     pub lambda_min: f64,
