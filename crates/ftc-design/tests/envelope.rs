@@ -105,3 +105,83 @@ fn fast_cycle_smoke_limit_and_no_false_alarm() {
         assert!(tr.iter().any(|s| s.lambda < 1.0), "{alg:?}: the cycle does not need the limit");
     }
 }
+
+/// Means of Δ̂ (EGR, VGT) and of the leak estimate over `[a, b)` [s].
+fn window_means(tr: &[Sample], a: f64, b: f64) -> [f64; 3] {
+    let w: Vec<&Sample> = tr.iter().filter(|s| s.t >= a && s.t < b).collect();
+    let n = w.len().max(1) as f64;
+    [
+        w.iter().map(|s| s.delta[0]).sum::<f64>() / n,
+        w.iter().map(|s| s.delta[1]).sum::<f64>() / n,
+        w.iter().map(|s| s.leak).sum::<f64>() / n,
+    ]
+}
+
+/// Drift of the estimates over 300 s without fault: the change of the window means of Δ̂ and
+/// L̂ between [60, 120) s and [240, 300) s, and the largest |Δ̂| and L̂ after 60 s.
+fn drift(tr: &[Sample]) -> ([f64; 3], [f64; 3]) {
+    let (m1, m2) = (window_means(tr, 60.0, 120.0), window_means(tr, 240.0, 300.0));
+    let mut peak = [0.0f64; 3];
+    for s in tr.iter().filter(|s| s.t >= 60.0) {
+        peak[0] = peak[0].max(s.delta[0].abs());
+        peak[1] = peak[1].max(s.delta[1].abs());
+        peak[2] = peak[2].max(s.leak);
+    }
+    ([(m2[0] - m1[0]).abs(), (m2[1] - m1[1]).abs(), (m2[2] - m1[2]).abs()], peak)
+}
+
+/// Issue 9 item 3 (drift part): without a fault, over 300 s at constant operating points and on
+/// the seeded fast cycle, both with the issue's sensor noise, the estimates Δ̂ and L̂ are
+/// stationary: their window means change by at most `DRIFT_MAX` between the second and the last
+/// minute; Δ̂ stays below half the detection thresholds at the constant points, L̂ below half
+/// the leak threshold on every drive. A +5 % EGR flow fault switched on at 150 s fails the test (checked in the last case).
+#[test]
+fn estimates_do_not_drift_over_300_s_without_fault() {
+    let cyc = FastCycle::new(2024, 300.0, (1500.0, 120.0));
+    let drives = [
+        Drive::Constant(1000.0, 50.0),
+        Drive::Constant(1500.0, 130.0),
+        Drive::Constant(2000.0, 210.0),
+        Drive::Fast(cyc),
+    ];
+    for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
+        let p = Params { algorithm: alg, ..Params::default() };
+        for (k, drive) in drives.iter().enumerate() {
+            let cfg = RunConfig {
+                drive: drive.clone(),
+                noise: Some(Noise::realistic(11 + k as u64)),
+                smoke_limit: true,
+                ..RunConfig::thesis(300.0)
+            };
+            let (d, peak) = drift(&run_cfg(&p, &cfg).unwrap());
+            eprintln!("{alg:?} drive {k}: drift {d:.4?}, peak {peak:.4?}");
+            assert!(d[0] <= DRIFT_MAX && d[1] <= DRIFT_MAX, "{alg:?} drive {k}: Δ̂ drift {d:?}");
+            assert!(d[2] <= LEAK_DRIFT_MAX, "{alg:?} drive {k}: leak estimate drift {} kg/s", d[2]);
+            // Constant points: the estimates stay small. On the fast cycle Δ̂ spikes in the
+            // set-point transients (|Δ̂_egr| up to ≈ 0.1, inside the detection gate); only its
+            // drift is checked there.
+            if matches!(drive, Drive::Constant(..)) {
+                assert!(
+                    peak[0] < 0.5 * p.fdi_threshold[0] && peak[1] < 0.5 * p.fdi_threshold[1],
+                    "{alg:?} {k}: {peak:?}"
+                );
+            }
+            assert!(peak[2] < 0.5 * p.leak_threshold, "{alg:?} drive {k}: leak estimate {}", peak[2]);
+        }
+        // The same check sees a small fault that appears in the middle of the run.
+        let faults = Faults { egr_flow: 0.05, egr_flow_time: 150.0, ..Faults::default() };
+        let cfg = RunConfig {
+            drive: drives[1].clone(),
+            noise: Some(Noise::realistic(3)),
+            faults,
+            ..RunConfig::thesis(300.0)
+        };
+        let (d, _) = drift(&run_cfg(&p, &cfg).unwrap());
+        assert!(d[0] > DRIFT_MAX, "{alg:?}: a +5 % fault at 150 s moves Δ̂ by only {}", d[0]);
+    }
+}
+
+/// Largest change of the window mean of Δ̂ over 300 s without fault [-].
+const DRIFT_MAX: f64 = 0.01;
+/// Largest change of the window mean of the leak estimate [kg/s].
+const LEAK_DRIFT_MAX: f64 = 0.002;
