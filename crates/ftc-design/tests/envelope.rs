@@ -78,10 +78,12 @@ fn converges_from_far_plant_starts() {
     }
 }
 
-/// Limits of [`converges_from_far_plant_starts`] [s]: the worst measured case is ≈ 5.8 s (issue
-/// target: 3 s bumpless, 5 s default start; not reached yet).
+/// Limits of [`converges_from_far_plant_starts`] [s]. Default start: the issue's target of 5 s
+/// (worst case on the envelope example's grid 4.66 s, CESTA_L2 at 1000 rpm / 50 mg from
+/// (0, 100) %). Bumpless start: the worst case is 4.87 s (same point); the issue's 3 s are not
+/// reached yet.
 const BUMPLESS_LIMIT: f64 = 6.0;
-const DEFAULT_LIMIT: f64 = 6.0;
+const DEFAULT_LIMIT: f64 = 5.0;
 
 /// 300 s of the seeded fast cycle with the smoke limit: λ_O ≥ 1.2 at all times, no false alarm
 /// with and without sensor noise. Without the limit the same cycle goes below 1.0 (the test can
