@@ -10,6 +10,9 @@
 //!   ±12 % VGT flow faults;
 //! * flagged seconds without fault over the grid and on 300 s of the seeded fast cycle (with
 //!   and without sensor noise);
+//! * for the adaptive algorithms, the largest relative error of the faulty actuator's estimate
+//!   (mean of Δ̂ over the last 4 s against the injected value) under those faults, and the
+//!   number of cases above 5 %;
 //! * λ_O min on the fast cycle without and with the smoke limit.
 //!
 //! `cargo run --release -p ftc-design --example envelope [-- --alg CESTA_L2,PI --quick --detail]`
@@ -119,9 +122,9 @@ fn main() {
         return;
     }
     println!(
-        "| alg | conv bumpless max s (n>3 s) | conv default max s (n>5 s) | p2p u_egr no fault max % (n>2) | p2p fault max % (n>3) | FA grid s | FA fast s | FA fast+noise s | λ min fast | λ min fast+smoke |"
+        "| alg | conv bumpless max s (n>3 s) | conv default max s (n>5 s) | p2p u_egr no fault max % (n>2) | p2p fault max % (n>3) | Δ̂ error fault max % (n>5) | FA grid s | FA fast s | FA fast+noise s | λ min fast | λ min fast+smoke |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for alg in algs {
         let t0 = std::time::Instant::now();
         let p = params(&args, alg);
@@ -171,7 +174,7 @@ fn main() {
             }
         }
         // Faults: ±20 % EGR, ±12 % VGT from 2 s, bumpless start at the set-point positions.
-        let (mut p2pf, mut np2pf) = (0.0f64, 0);
+        let (mut p2pf, mut np2pf, mut derr, mut nderr) = (0.0f64, 0, 0.0f64, 0);
         for &n in &[1000.0, 1500.0, 2000.0] {
             for &d in &[50.0, 130.0, 210.0] {
                 for (fe, fv) in [(0.2, 0.0), (-0.2, 0.0), (0.0, 0.12), (0.0, -0.12)] {
@@ -187,6 +190,21 @@ fn main() {
                         let pp = settled_p2p(&tr, 12.0, |s: &Sample| s.u_egr);
                         p2pf = p2pf.max(pp);
                         np2pf += (pp > 3.0) as usize;
+                        // Relative error of the faulty actuator's estimate over the last 4 s.
+                        let (k, inj) = if fe != 0.0 { (0, fe) } else { (1, fv) };
+                        let last: Vec<f64> = tr.iter().filter(|s| s.t >= 16.0).map(|s| s.delta[k]).collect();
+                        let e = (last.iter().sum::<f64>() / last.len() as f64 - inj).abs() / inj.abs();
+                        if alg.adaptive() {
+                            derr = derr.max(e);
+                            nderr += (e > 0.05) as usize;
+                            if detail && e > 0.05 {
+                                eprintln!(
+                                    "  {} n={n:.0} d={d:.0} fault egr {fe:+} vgt {fv:+}: estimate error {:.0} %",
+                                    alg.name(),
+                                    100.0 * e
+                                );
+                            }
+                        }
                         if detail && pp > 3.0 {
                             eprintln!("  {} n={n:.0} d={d:.0} fault egr {fe:+} vgt {fv:+}: p2p {pp:.2} %", alg.name());
                         }
@@ -208,12 +226,13 @@ fn main() {
         let f_noise = fast_run(Some(Noise::realistic(7)), true);
         let f_smoke = fast_run(None, true);
         println!(
-            "| {} | {:.2} ({nb}) | {:.2} ({nd}) | {:.2} ({np2p}) | {:.2} ({np2pf}) | {:.1} | {:.1} | {:.1} | {:.3} | {:.3} |",
+            "| {} | {:.2} ({nb}) | {:.2} ({nd}) | {:.2} ({np2p}) | {:.2} ({np2pf}) | {} | {:.1} | {:.1} | {:.1} | {:.3} | {:.3} |",
             alg.name(),
             cb,
             cd,
             p2p,
             p2pf,
+            if alg.adaptive() { format!("{:.1} ({nderr})", 100.0 * derr) } else { "–".into() },
             fa_grid,
             fa(&f_smoke),
             fa(&f_noise),
