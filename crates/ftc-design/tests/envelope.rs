@@ -61,6 +61,28 @@ fn no_limit_cycle_under_flow_faults() {
     }
 }
 
+/// The fault estimates of the adaptive designs under ±20 % EGR and ±12 % VGT flow faults: the
+/// mean of the faulty actuator's Δ̂ over the last 4 s of a 20 s run (fault from 2 s) is within
+/// 5 % of the injected value. At 1500 rpm / 130 mg a +20 % EGR over-flow was estimated as +0.055
+/// while the leak estimator merely suspected a leak (the estimate was frozen then). At 1000 rpm
+/// the error is still 6–31 % (see the envelope example), not asserted here.
+#[test]
+fn fault_estimates_within_5_percent() {
+    for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
+        for op in [(1500.0, 130.0), (2000.0, 50.0), (2000.0, 210.0)] {
+            for (fe, fv) in [(0.2, 0.0), (-0.2, 0.0), (0.0, 0.12), (0.0, -0.12)] {
+                let f =
+                    Faults { egr_flow: fe, egr_flow_time: 2.0, vgt_flow: fv, vgt_flow_time: 2.0, ..Faults::default() };
+                let tr = constant(alg, op, None, true, f);
+                let (k, inj) = if fe != 0.0 { (0, fe) } else { (1, fv) };
+                let last: Vec<f64> = tr.iter().filter(|s| s.t >= 16.0).map(|s| s.delta[k]).collect();
+                let mean = last.iter().sum::<f64>() / last.len() as f64;
+                assert!((mean - inj).abs() <= 0.05 * inj.abs(), "{alg:?} at {op:?}, fault ({fe}, {fv}): Δ̂ {mean:.4}");
+            }
+        }
+    }
+}
+
 /// From plant starts far from the set-point: converged (x_egr within 0.01, λ_O within 0.05,
 /// staying) within `limit` s, with a bumpless start and with the default start positions.
 #[test]

@@ -638,19 +638,10 @@ impl Controller {
                 _ => [law[0].w_l2, law[1].w_l2],
             };
             let transient = t - self.last_step < p.fdi_gate - 1e-9;
+            // No freeze while a leak is only suspected: a +20 % EGR over-flow at 1500–2000 rpm
+            // left L̂ just above half the leak threshold for good, and Δ̂_egr stayed frozen at
+            // about a quarter of the fault. A confirmed leak resets Δ̂_egr (below).
             let (mut frozen, w) = saturated_adaptation(sat, w, p.freeze_all, transient);
-            // A suspected, not yet confirmed leak must not be learnt as a multiplicative fault.
-            let tune = LeakTuning {
-                window: p.leak_window,
-                ridge: p.leak_ridge,
-                threshold: p.leak_threshold,
-                hold: p.fdi_hold,
-                delta_max: p.leak_delta_max,
-                reset: p.leak_reset,
-            };
-            if !self.leak.flag && self.leak.suspected(&tune) {
-                frozen[0] = true;
-            }
             self.adapting |= self.started && t - self.last_step >= p.fdi_gate - 1e-9;
             if !self.adapting {
                 frozen = [true, true];
