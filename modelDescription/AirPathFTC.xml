@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{631de69d-6007-6904-15ca-295a012ad233}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{f87b8c97-2ebc-1326-5827-e299702266e7}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -357,7 +357,7 @@
     <ScalarVariable name="rate_vgt" valueReference="353" description="Slew-rate limit of the VGT command [%/s] (0 = off)" causality="parameter" variability="fixed">
       <Real min="0" max="1000000" start="100"/>
     </ScalarVariable>
-    <ScalarVariable name="freeze_all" valueReference="354" description="Freeze both fault estimates while either actuator is saturated" causality="parameter" variability="fixed">
+    <ScalarVariable name="freeze_all" valueReference="354" description="Under saturation adapt only from the served row, and freeze both fault estimates during set-point transients" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
     <ScalarVariable name="cesta_k1[1]" valueReference="355" description="STA gain k1 of CESTA / CESTA_L2, W_c channel" causality="parameter" variability="fixed">
