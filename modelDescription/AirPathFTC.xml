@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{966dc7e0-e71d-94b0-a4c1-270b0deeb1ab}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{799e7b9e-edac-c248-31c7-cf1dc23821af}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -154,23 +154,23 @@
     <ScalarVariable name="algorithm" valueReference="300" description="Control algorithm" causality="parameter" variability="fixed">
       <Enumeration declaredType="Algorithm" start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="sample_period" valueReference="301" description="Controller sample period Ts (own sample clock t_k = t0 + k Ts), in [1e-4, 0.1] s" causality="parameter" variability="fixed">
-      <Real unit="s" min="0.0001" max="0.1" start="0.01"/>
+    <ScalarVariable name="algorithm_code" valueReference="362" description="Integer mirror of algorithm (1 STA, 2 VGSTA, 3 CESTA, 4 CESTA_L2, 5 ISM, 6 ISM_ADAPTIVE, 7 PI) for importers without Enumeration support" causality="parameter" variability="fixed">
+      <Integer min="1" max="7" start="4"/>
     </ScalarVariable>
     <ScalarVariable name="discretisation" valueReference="302" description="Discretisation of the sliding-mode terms (spec section 6)" causality="parameter" variability="fixed">
       <Enumeration declaredType="Discretisation" start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="setpoint_source" valueReference="303" description="Source of the lambda_O / x_egr set-points" causality="parameter" variability="fixed">
-      <Enumeration declaredType="SetpointSource" start="1"/>
-    </ScalarVariable>
-    <ScalarVariable name="algorithm_code" valueReference="362" description="Integer mirror of algorithm (1 STA, 2 VGSTA, 3 CESTA, 4 CESTA_L2, 5 ISM, 6 ISM_ADAPTIVE, 7 PI) for importers without Enumeration support" causality="parameter" variability="fixed">
-      <Integer min="1" max="7" start="4"/>
-    </ScalarVariable>
     <ScalarVariable name="discretisation_code" valueReference="363" description="Integer mirror of discretisation (1 EULER, 2 BOUNDARY_LAYER, 3 IMPLICIT) for importers without Enumeration support" causality="parameter" variability="fixed">
       <Integer min="1" max="3" start="2"/>
     </ScalarVariable>
+    <ScalarVariable name="setpoint_source" valueReference="303" description="Source of the lambda_O / x_egr set-points" causality="parameter" variability="fixed">
+      <Enumeration declaredType="SetpointSource" start="1"/>
+    </ScalarVariable>
     <ScalarVariable name="setpoint_source_code" valueReference="364" description="Integer mirror of setpoint_source (1 MAP, 2 INPUTS) for importers without Enumeration support" causality="parameter" variability="fixed">
       <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="sample_period" valueReference="301" description="Controller sample period Ts (own sample clock t_k = t0 + k Ts), in [1e-4, 0.1] s" causality="parameter" variability="fixed">
+      <Real unit="s" min="0.0001" max="0.1" start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="eps_bl" valueReference="304" description="Boundary-layer width eps in normalised units (sign(s) -&gt; sat(s/eps))" causality="parameter" variability="fixed">
       <Real min="1e-5" max="10" start="0.05"/>
@@ -199,6 +199,18 @@
     <ScalarVariable name="sta_k2[2]" valueReference="312" description="STA/CESTA gain k2 of the p_em channel" causality="parameter" variability="fixed">
       <Real min="0.001" max="1000" start="3"/>
     </ScalarVariable>
+    <ScalarVariable name="cesta_k1[1]" valueReference="355" description="STA gain k1 of CESTA / CESTA_L2, W_c channel" causality="parameter" variability="fixed">
+      <Real min="0.001" max="1000" start="3.6"/>
+    </ScalarVariable>
+    <ScalarVariable name="cesta_k1[2]" valueReference="356" description="STA gain k1 of CESTA / CESTA_L2, p_em channel" causality="parameter" variability="fixed">
+      <Real min="0.001" max="1000" start="3.6"/>
+    </ScalarVariable>
+    <ScalarVariable name="cesta_k2[1]" valueReference="357" description="STA gain k2 of CESTA / CESTA_L2 (and K2 of the 6.13 law), W_c channel" causality="parameter" variability="fixed">
+      <Real min="0.001" max="1000" start="2.8"/>
+    </ScalarVariable>
+    <ScalarVariable name="cesta_k2[2]" valueReference="358" description="STA gain k2 of CESTA / CESTA_L2, p_em channel" causality="parameter" variability="fixed">
+      <Real min="0.001" max="1000" start="2.8"/>
+    </ScalarVariable>
     <ScalarVariable name="vg_eps" valueReference="313" description="VGSTA epsilon (thesis 5.23)" causality="parameter" variability="fixed">
       <Real min="0.001" max="100" start="0.3"/>
     </ScalarVariable>
@@ -225,6 +237,9 @@
     </ScalarVariable>
     <ScalarVariable name="ism_m" valueReference="321" description="ISM M" causality="parameter" variability="fixed">
       <Real min="0.001" max="1000" start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="isma_m" valueReference="359" description="M of ISM_ADAPTIVE" causality="parameter" variability="fixed">
+      <Real min="0.001" max="1000" start="2.75"/>
     </ScalarVariable>
     <ScalarVariable name="ism_sigma" valueReference="322" description="ISM sigma (leakage of the integral)" causality="parameter" variability="fixed">
       <Real unit="1/s" min="0" max="100" start="0.05"/>
@@ -277,6 +292,12 @@
     <ScalarVariable name="leak_ridge" valueReference="338" description="Ridge weight of the additive leak in the regression (prefers the multiplicative explanation when the data cannot tell them apart)" causality="parameter" variability="fixed">
       <Real min="0" max="100000000" start="100"/>
     </ScalarVariable>
+    <ScalarVariable name="leak_delta_max" valueReference="360" description="The leak hypothesis needs the regression's multiplicative part |Delta_ls| &lt;= this" causality="parameter" variability="fixed">
+      <Real min="0.001" max="100" start="0.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="leak_reset" valueReference="361" description="Prediction error of the leak regression that restarts it (fault onset)" causality="parameter" variability="fixed">
+      <Real unit="kg/s" min="1e-5" max="10" start="0.008"/>
+    </ScalarVariable>
     <ScalarVariable name="u_egr_min" valueReference="340" description="Lower EGR command limit" causality="parameter" variability="fixed">
       <Real unit="%" min="0" max="100" start="0"/>
     </ScalarVariable>
@@ -321,27 +342,6 @@
     </ScalarVariable>
     <ScalarVariable name="freeze_all" valueReference="354" description="Freeze both fault estimates while either actuator is saturated" causality="parameter" variability="fixed">
       <Boolean start="true"/>
-    </ScalarVariable>
-    <ScalarVariable name="cesta_k1[1]" valueReference="355" description="STA gain k1 of CESTA / CESTA_L2, W_c channel" causality="parameter" variability="fixed">
-      <Real min="0.001" max="1000" start="3.6"/>
-    </ScalarVariable>
-    <ScalarVariable name="cesta_k1[2]" valueReference="356" description="STA gain k1 of CESTA / CESTA_L2, p_em channel" causality="parameter" variability="fixed">
-      <Real min="0.001" max="1000" start="3.6"/>
-    </ScalarVariable>
-    <ScalarVariable name="cesta_k2[1]" valueReference="357" description="STA gain k2 of CESTA / CESTA_L2 (and K2 of the 6.13 law), W_c channel" causality="parameter" variability="fixed">
-      <Real min="0.001" max="1000" start="2.8"/>
-    </ScalarVariable>
-    <ScalarVariable name="cesta_k2[2]" valueReference="358" description="STA gain k2 of CESTA / CESTA_L2, p_em channel" causality="parameter" variability="fixed">
-      <Real min="0.001" max="1000" start="2.8"/>
-    </ScalarVariable>
-    <ScalarVariable name="isma_m" valueReference="359" description="M of ISM_ADAPTIVE" causality="parameter" variability="fixed">
-      <Real min="0.001" max="1000" start="2.75"/>
-    </ScalarVariable>
-    <ScalarVariable name="leak_delta_max" valueReference="360" description="The leak hypothesis needs the regression's multiplicative part |Delta_ls| &lt;= this" causality="parameter" variability="fixed">
-      <Real min="0.001" max="100" start="0.5"/>
-    </ScalarVariable>
-    <ScalarVariable name="leak_reset" valueReference="361" description="Prediction error of the leak regression that restarts it (fault onset)" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="1e-5" max="10" start="0.008"/>
     </ScalarVariable>
     <ScalarVariable name="lambda_min" valueReference="365" description="Smoke limit: lowest oxygen/fuel ratio lambda_O that the fuel limit u_delta_max allows" causality="parameter" variability="fixed">
       <Real min="1" max="5" start="1.2"/>

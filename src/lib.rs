@@ -19,6 +19,7 @@
 
 #[cfg(feature = "alloc-counter")]
 pub mod alloc_counter;
+pub mod declare;
 pub mod export;
 pub mod ffi;
 pub mod instance;
@@ -32,6 +33,7 @@ pub mod variables;
 
 use std::path::Path;
 
+pub use declare::{FmiEnum, Parameterised, Range, enumeration_rows};
 pub use instance::Instance;
 pub use logger::{Level, Logger};
 pub use model_description::{guid, model_description};

@@ -31,19 +31,14 @@ pub type Vec8 = SVector<f64, N_STATES>;
 /// A state-sized square matrix.
 pub type Mat8 = SMatrix<f64, N_STATES, N_STATES>;
 
-/// The time-integration method of the plant (FMU parameter `solver`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum SolverKind {
-    /// Classical RK4 with the fixed step `h_max` and the Simulink memory semantics (default).
-    #[default]
-    Rk4,
-    /// ROS34PW2 with error control, the cylinder loop converged at every evaluation.
-    Adaptive,
-}
-
-impl SolverKind {
-    /// All kinds, in the order of the FMU Enumeration items (value = index + 1).
-    pub const ALL: [SolverKind; 2] = [SolverKind::Rk4, SolverKind::Adaptive];
+fmi2::enumeration! {
+    /// The time-integration method of the plant (FMU parameter `solver`).
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+    pub enum SolverKind: "Solver" {
+        #[default]
+        Rk4 = "RK4", "Classical RK4 at the fixed step h_max with the Simulink memory semantics of the cylinder loop (the authors' model; default)";
+        Adaptive = "ADAPTIVE", "Rosenbrock-W method ROS34PW2 with error control (relative tolerance: the experiment's, else rel_tol), cylinder loop converged at every evaluation; long communication steps cost what the dynamics need";
+    }
 }
 
 /// γ of ROS34PW2.

@@ -14,11 +14,13 @@
 
 use std::path::Path;
 
-use fmi2::{CallResult, Causality, Failure, Fmi2Res, Kind, Logger, ModelInfo, SetResult, Slave, Var, Variability};
+use std::sync::LazyLock;
+
+use fmi2::{CallResult, Failure, Fmi2Res, Logger, ModelInfo, Parameterised, SetResult, Slave, Var};
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, Measurements, Output};
-use crate::params::{Algorithm, Discretisation, Params, SetpointSource, range};
+use crate::params::Params;
 
 /// Relative tolerance of a sample instant at a step boundary: doStep(t, h) processes the
 /// t_k with t − tol ≤ t_k < t + h − tol, tol = SAMPLE_TOL·Ts.
@@ -150,613 +152,239 @@ impl AirPathFTC {
     }
 }
 
-macro_rules! input {
-    ($vr:expr, $name:expr, $field:ident, $lo:expr, $hi:expr, $unit:expr, $desc:expr) => {
-        Var {
-            vr: $vr,
-            name: $name,
-            description: $desc,
-            causality: Causality::Input,
-            variability: Variability::Continuous,
-            kind: Kind::Real {
-                unit: $unit,
-                min: None,
-                max: None,
-                get: |m: &AirPathFTC| m.y.$field,
-                set: Some(|m: &mut AirPathFTC, v| m.set_input($vr - 100, $name, v, $lo, $hi, |y, v| y.$field = v)),
-            },
-        }
-    };
-}
-
-macro_rules! output {
-    ($vr:expr, $name:expr, $field:ident, $unit:expr, $desc:expr) => {
-        Var {
-            vr: $vr,
-            name: $name,
-            description: $desc,
-            causality: Causality::Output,
-            variability: Variability::Continuous,
-            kind: Kind::Real { unit: $unit, min: None, max: None, get: |m: &AirPathFTC| m.out().$field, set: None },
-        }
-    };
-}
-
-macro_rules! bool_output {
-    ($vr:expr, $name:expr, $field:ident, $desc:expr) => {
-        Var {
-            vr: $vr,
-            name: $name,
-            description: $desc,
-            causality: Causality::Output,
-            variability: Variability::Discrete,
-            kind: Kind::Boolean { get: |m: &AirPathFTC| m.out().$field, set: None },
-        }
-    };
-}
-
-macro_rules! local {
-    ($vr:expr, $name:expr, $field:ident, $unit:expr, $desc:expr) => {
-        Var {
-            vr: $vr,
-            name: $name,
-            description: $desc,
-            causality: Causality::Local,
-            variability: Variability::Continuous,
-            kind: Kind::Real { unit: $unit, min: None, max: None, get: |m: &AirPathFTC| m.out().$field, set: None },
-        }
-    };
-}
-
-/// A fixed Real parameter (validated with the whole parameter set; undone if invalid).
-macro_rules! param {
-    ($vr:expr, $name:expr, [$($f:tt)+], $range:expr, $unit:expr, $desc:expr) => {
-        Var {
-            vr: $vr,
-            name: $name,
-            description: $desc,
-            causality: Causality::Parameter,
-            variability: Variability::Fixed,
-            kind: Kind::Real {
-                unit: $unit,
-                min: Some($range.0),
-                max: Some($range.1),
-                get: |m: &AirPathFTC| m.params.$($f)+,
-                set: Some(|m: &mut AirPathFTC, v| m.set_param(|p| p.$($f)+ = v)),
-            },
-        }
-    };
-}
-
-/// Items of the `Algorithm` enumeration (value = position + 1).
-pub const ALGORITHM_ITEMS: &[(&str, &str)] = &[
-    ("STA", "Super-twisting algorithm (thesis 5.1-5.2, spec controller.md section 4)"),
-    ("VGSTA", "Variable-gain STA (thesis 5.15-5.24)"),
-    ("CESTA", "Certainty-equivalence STA with the sign-integral adaptation law (thesis 6.13, MIMO normalised form)"),
-    ("CESTA_L2", "CESTA with the Lyapunov-2 adaptation law (thesis 6.3.1.2, spec CESTA_ALT)"),
-    ("ISM", "Integral sliding mode (spec section 1 ISM formulation)"),
-    ("ISM_ADAPTIVE", "ISM with the adaptive part (thesis 6.44-6.47, spec ISMA)"),
-    ("PI", "Decoupled PI baseline on the same W_c / p_em outputs"),
-];
-
-/// Items of the `Discretisation` enumeration.
-pub const DISCRETISATION_ITEMS: &[(&str, &str)] = &[
-    ("EULER", "Explicit Euler with sign(s)"),
-    ("BOUNDARY_LAYER", "sign(s) replaced by sat(s/eps_bl)"),
-    ("IMPLICIT", "Implicit (Brogliato-Polyakov-Efimov) discretisation of the STA"),
-];
-
-/// Items of the `SetpointSource` enumeration.
-pub const SETPOINT_SOURCE_ITEMS: &[(&str, &str)] = &[
-    ("MAP", "lambda_O / x_egr set-points from the generated map (spec section 3)"),
-    ("INPUTS", "lambda_O / x_egr set-points from the inputs lambda_O_ref_in, x_egr_ref_in"),
-];
-
-fn enum_index(v: i32, n: usize, name: &str) -> Result<usize, String> {
-    if v >= 1 && (v as usize) <= n { Ok(v as usize - 1) } else { Err(format!("{name} must be in 1..={n}, got {v}")) }
-}
-
-/// The variable table of AirPathFTC.fmu.
-pub static VARIABLES: &[Var<AirPathFTC>] = &[
-    input!(100, "n_e", n_e, 0.0, 10000.0, Some("rpm"), "Engine speed (exogenous); clamped to [500, 2000] rpm inside"),
-    input!(
+/// Inputs and outputs (value references 1xx, 2xx).
+static SIGNALS: &[Var<AirPathFTC>] = &[
+    Var::input(
+        100,
+        "n_e",
+        Some("rpm"),
+        None,
+        |m| m.y.n_e,
+        |m, v| m.set_input(0, "n_e", v, 0.0, 10000.0, |y, v| y.n_e = v),
+        "Engine speed (exogenous); clamped to [500, 2000] rpm inside",
+    ),
+    Var::input(
         101,
         "u_delta",
-        u_delta,
-        0.0,
-        1000.0,
         Some("mg/cycle"),
-        "Injected fuel per cycle and cylinder (exogenous); clamped to [1, 250] inside"
+        None,
+        |m| m.y.u_delta,
+        |m, v| m.set_input(1, "u_delta", v, 0.0, 1000.0, |y, v| y.u_delta = v),
+        "Injected fuel per cycle and cylinder (exogenous); clamped to [1, 250] inside",
     ),
-    input!(
+    Var::input(
         102,
         "p_im",
-        p_im,
-        1.0,
-        5.0e6,
         Some("Pa"),
-        "Measured intake manifold pressure (clamped >= 1.005 p_amb inside, spec section 8.10)"
+        None,
+        |m| m.y.p_im,
+        |m, v| m.set_input(2, "p_im", v, 1.0, 5.0e6, |y, v| y.p_im = v),
+        "Measured intake manifold pressure (clamped >= 1.005 p_amb inside, spec section 8.10)",
     ),
-    input!(
+    Var::input(
         103,
         "p_em",
-        p_em,
-        1.0,
-        5.0e6,
         Some("Pa"),
-        "Measured exhaust manifold pressure (clamped >= 1.001 p_amb inside)"
+        None,
+        |m| m.y.p_em,
+        |m, v| m.set_input(3, "p_em", v, 1.0, 5.0e6, |y, v| y.p_em = v),
+        "Measured exhaust manifold pressure (clamped >= 1.001 p_amb inside)",
     ),
-    input!(104, "W_c", W_c, 0.0, 10.0, Some("kg/s"), "Measured compressor mass flow"),
-    input!(105, "omega_t", omega_t, 0.0, 50000.0, Some("rad/s"), "Turbocharger speed (for the eta_tm gain scheduling)"),
-    input!(106, "T_em", T_em, 1.0, 3000.0, Some("K"), "Exhaust manifold temperature (for k2, b and the inversions)"),
-    input!(
+    Var::input(
+        104,
+        "W_c",
+        Some("kg/s"),
+        None,
+        |m| m.y.W_c,
+        |m, v| m.set_input(4, "W_c", v, 0.0, 10.0, |y, v| y.W_c = v),
+        "Measured compressor mass flow",
+    ),
+    Var::input(
+        105,
+        "omega_t",
+        Some("rad/s"),
+        None,
+        |m| m.y.omega_t,
+        |m, v| m.set_input(5, "omega_t", v, 0.0, 50000.0, |y, v| y.omega_t = v),
+        "Turbocharger speed (for the eta_tm gain scheduling)",
+    ),
+    Var::input(
+        106,
+        "T_em",
+        Some("K"),
+        None,
+        |m| m.y.T_em,
+        |m, v| m.set_input(6, "T_em", v, 1.0, 3000.0, |y, v| y.T_em = v),
+        "Exhaust manifold temperature (for k2, b and the inversions)",
+    ),
+    Var::input(
         107,
         "lambda_O_ref_in",
-        lambda_O_ref_in,
-        0.0,
-        100.0,
         None,
-        "Oxygen/fuel ratio set-point, used when setpoint_source = INPUTS (clamped to [1, 20])"
+        None,
+        |m| m.y.lambda_O_ref_in,
+        |m, v| m.set_input(7, "lambda_O_ref_in", v, 0.0, 100.0, |y, v| y.lambda_O_ref_in = v),
+        "Oxygen/fuel ratio set-point, used when setpoint_source = INPUTS (clamped to [1, 20])",
     ),
-    input!(
+    Var::input(
         108,
         "x_egr_ref_in",
-        x_egr_ref_in,
-        0.0,
-        0.99,
         None,
-        "EGR fraction set-point, used when setpoint_source = INPUTS (clamped to [0, 0.6])"
+        None,
+        |m| m.y.x_egr_ref_in,
+        |m, v| m.set_input(8, "x_egr_ref_in", v, 0.0, 0.99, |y, v| y.x_egr_ref_in = v),
+        "EGR fraction set-point, used when setpoint_source = INPUTS (clamped to [0, 0.6])",
     ),
-    output!(200, "u_egr", u_egr, Some("%"), "EGR valve command (0 closed), within [u_egr_min, u_egr_max]"),
-    output!(201, "u_vgt", u_vgt, Some("%"), "VGT command (0 closed), within [u_vgt_min, u_vgt_max]"),
-    output!(202, "lambda_O_ref", lambda_O_ref, None, "lambda_O set-point in use"),
-    output!(203, "x_egr_ref", x_egr_ref, None, "x_egr set-point in use"),
-    output!(
+    Var::output(
+        200,
+        "u_egr",
+        Some("%"),
+        |m| m.out().u_egr,
+        "EGR valve command (0 closed), within [u_egr_min, u_egr_max]",
+    ),
+    Var::output(201, "u_vgt", Some("%"), |m| m.out().u_vgt, "VGT command (0 closed), within [u_vgt_min, u_vgt_max]"),
+    Var::output(202, "lambda_O_ref", None, |m| m.out().lambda_O_ref, "lambda_O set-point in use"),
+    Var::output(203, "x_egr_ref", None, |m| m.out().x_egr_ref, "x_egr set-point in use"),
+    Var::output(
         204,
         "W_c_ref",
-        W_c_ref,
         Some("kg/s"),
-        "Prefiltered compressor flow set-point W_c^d (spec section 1 set-point transform)"
+        |m| m.out().W_c_ref,
+        "Prefiltered compressor flow set-point W_c^d (spec section 1 set-point transform)",
     ),
-    output!(205, "p_im_ref", p_im_ref, Some("Pa"), "Prefiltered intake pressure set-point p_im^d (Newton on eta_vol)"),
-    output!(
+    Var::output(
+        205,
+        "p_im_ref",
+        Some("Pa"),
+        |m| m.out().p_im_ref,
+        "Prefiltered intake pressure set-point p_im^d (Newton on eta_vol)",
+    ),
+    Var::output(
         206,
         "p_em_ref",
-        p_em_ref,
         Some("Pa"),
-        "Prefiltered exhaust pressure set-point p_em^d (eta_cmt and T_em at the set-point)"
+        |m| m.out().p_em_ref,
+        "Prefiltered exhaust pressure set-point p_em^d (eta_cmt and T_em at the set-point)",
     ),
-    output!(207, "S_1", S_1, None, "Relative W_c tracking error (W_c - W_c_ref)/W_c_ref"),
-    output!(208, "S_2", S_2, None, "Relative p_em tracking error (p_em - p_em_ref)/p_em_ref"),
-    output!(209, "W_egr_dem", W_egr_dem, Some("kg/s"), "Demanded (actual) EGR flow after reallocation"),
-    output!(210, "W_t_dem", W_t_dem, Some("kg/s"), "Demanded (actual) turbine flow after reallocation"),
-    output!(
+    Var::output(207, "S_1", None, |m| m.out().S_1, "Relative W_c tracking error (W_c - W_c_ref)/W_c_ref"),
+    Var::output(208, "S_2", None, |m| m.out().S_2, "Relative p_em tracking error (p_em - p_em_ref)/p_em_ref"),
+    Var::output(209, "W_egr_dem", Some("kg/s"), |m| m.out().W_egr_dem, "Demanded (actual) EGR flow after reallocation"),
+    Var::output(210, "W_t_dem", Some("kg/s"), |m| m.out().W_t_dem, "Demanded (actual) turbine flow after reallocation"),
+    Var::output(
         211,
         "Delta_hat_egr",
-        Delta_hat_egr,
         None,
-        "EGR flow fault estimate (W_act = (1 + Delta) W_nom); 0 for non-adaptive algorithms"
+        |m| m.out().Delta_hat_egr,
+        "EGR flow fault estimate (W_act = (1 + Delta) W_nom); 0 for non-adaptive algorithms",
     ),
-    output!(212, "Delta_hat_vgt", Delta_hat_vgt, None, "VGT flow fault estimate; 0 for non-adaptive algorithms"),
-    output!(
+    Var::output(
+        212,
+        "Delta_hat_vgt",
+        None,
+        |m| m.out().Delta_hat_vgt,
+        "VGT flow fault estimate; 0 for non-adaptive algorithms",
+    ),
+    Var::output(
         213,
         "leak_hat_egr",
-        leak_hat_egr,
         Some("kg/s"),
-        "Additive EGR leak estimate (regression of the intake-balance EGR flow excess on the nominal valve flow and a constant)"
+        |m| m.out().leak_hat_egr,
+        "Additive EGR leak estimate (regression of the intake-balance EGR flow excess on the nominal valve flow and a constant)",
     ),
-    bool_output!(
+    Var::bool_output(
         214,
         "fault_egr",
-        fault_egr,
-        "EGR flow fault detected (|Delta_hat_egr| > threshold for the hold time, not gated)"
+        |m| m.out().fault_egr,
+        "EGR flow fault detected (|Delta_hat_egr| > threshold for the hold time, not gated)",
     ),
-    bool_output!(215, "fault_vgt", fault_vgt, "VGT flow fault detected"),
-    bool_output!(
+    Var::bool_output(215, "fault_vgt", |m| m.out().fault_vgt, "VGT flow fault detected"),
+    Var::bool_output(
         216,
         "fault_leak",
-        fault_leak,
-        "Additive EGR leak detected (leak_hat_egr > leak_threshold for the hold time)"
+        |m| m.out().fault_leak,
+        "Additive EGR leak detected (leak_hat_egr > leak_threshold for the hold time)",
     ),
-    bool_output!(217, "sat_egr", sat_egr, "EGR command saturated (demand outside [u_egr_min, u_egr_max])"),
-    bool_output!(218, "sat_vgt", sat_vgt, "VGT command saturated"),
-    output!(
+    Var::bool_output(
+        217,
+        "sat_egr",
+        |m| m.out().sat_egr,
+        "EGR command saturated (demand outside [u_egr_min, u_egr_max])",
+    ),
+    Var::bool_output(218, "sat_vgt", |m| m.out().sat_vgt, "VGT command saturated"),
+    Var::output(
         219,
         "u_delta_max",
-        u_delta_max,
         Some("mg/cycle"),
-        "Smoke limit: the largest fuel that keeps lambda_O >= lambda_min for the oxygen the cylinders receive now (observer of the intake/exhaust oxygen fractions on the measured flows); a master applies min(driver fuel, u_delta_max) to the engine"
+        |m| m.out().u_delta_max,
+        "Smoke limit: the largest fuel that keeps lambda_O >= lambda_min for the oxygen the cylinders receive now (observer of the intake/exhaust oxygen fractions on the measured flows); a master applies min(driver fuel, u_delta_max) to the engine",
     ),
-    Var {
-        vr: 300,
-        name: "algorithm",
-        description: "Control algorithm",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Enumeration {
-            type_name: "Algorithm",
-            items: ALGORITHM_ITEMS,
-            get: |m: &AirPathFTC| Algorithm::ALL.iter().position(|a| *a == m.params.algorithm).unwrap_or(0) as i32 + 1,
-            set: Some(|m: &mut AirPathFTC, v| {
-                let i = enum_index(v, Algorithm::ALL.len(), "algorithm")?;
-                m.set_param(|p| p.algorithm = Algorithm::ALL[i])
-            }),
-        },
-    },
-    param!(
-        301,
-        "sample_period",
-        [sample_period],
-        range::SAMPLE_PERIOD,
-        Some("s"),
-        "Controller sample period Ts (own sample clock t_k = t0 + k Ts), in [1e-4, 0.1] s"
-    ),
-    Var {
-        vr: 302,
-        name: "discretisation",
-        description: "Discretisation of the sliding-mode terms (spec section 6)",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Enumeration {
-            type_name: "Discretisation",
-            items: DISCRETISATION_ITEMS,
-            get: |m: &AirPathFTC| {
-                Discretisation::ALL.iter().position(|a| *a == m.params.discretisation).unwrap_or(0) as i32 + 1
-            },
-            set: Some(|m: &mut AirPathFTC, v| {
-                let i = enum_index(v, Discretisation::ALL.len(), "discretisation")?;
-                m.set_param(|p| p.discretisation = Discretisation::ALL[i])
-            }),
-        },
-    },
-    Var {
-        vr: 303,
-        name: "setpoint_source",
-        description: "Source of the lambda_O / x_egr set-points",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Enumeration {
-            type_name: "SetpointSource",
-            items: SETPOINT_SOURCE_ITEMS,
-            get: |m: &AirPathFTC| if m.params.setpoint_source == SetpointSource::Map { 1 } else { 2 },
-            set: Some(|m: &mut AirPathFTC, v| {
-                let i = enum_index(v, 2, "setpoint_source")?;
-                m.set_param(|p| p.setpoint_source = if i == 0 { SetpointSource::Map } else { SetpointSource::Inputs })
-            }),
-        },
-    },
-    // Integer mirrors of the three Enumerations, for importers that ignore Enumeration
-    // variables (the FMI Library used by libcosim/OSP: "FMI 2.0 Enumeration variable type not
-    // supported, variable ... will be ignored"). Same values, same field.
-    Var {
-        vr: 362,
-        name: "algorithm_code",
-        description: "Integer mirror of algorithm (1 STA, 2 VGSTA, 3 CESTA, 4 CESTA_L2, 5 ISM, 6 ISM_ADAPTIVE, 7 PI) for importers without Enumeration support",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Integer {
-            min: Some(1),
-            max: Some(7),
-            get: |m: &AirPathFTC| Algorithm::ALL.iter().position(|a| *a == m.params.algorithm).unwrap_or(0) as i32 + 1,
-            set: Some(|m: &mut AirPathFTC, v| {
-                let i = enum_index(v, Algorithm::ALL.len(), "algorithm_code")?;
-                m.set_param(|p| p.algorithm = Algorithm::ALL[i])
-            }),
-        },
-    },
-    Var {
-        vr: 363,
-        name: "discretisation_code",
-        description: "Integer mirror of discretisation (1 EULER, 2 BOUNDARY_LAYER, 3 IMPLICIT) for importers without Enumeration support",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Integer {
-            min: Some(1),
-            max: Some(3),
-            get: |m: &AirPathFTC| {
-                Discretisation::ALL.iter().position(|a| *a == m.params.discretisation).unwrap_or(0) as i32 + 1
-            },
-            set: Some(|m: &mut AirPathFTC, v| {
-                let i = enum_index(v, Discretisation::ALL.len(), "discretisation_code")?;
-                m.set_param(|p| p.discretisation = Discretisation::ALL[i])
-            }),
-        },
-    },
-    Var {
-        vr: 364,
-        name: "setpoint_source_code",
-        description: "Integer mirror of setpoint_source (1 MAP, 2 INPUTS) for importers without Enumeration support",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Integer {
-            min: Some(1),
-            max: Some(2),
-            get: |m: &AirPathFTC| if m.params.setpoint_source == SetpointSource::Map { 1 } else { 2 },
-            set: Some(|m: &mut AirPathFTC, v| {
-                let i = enum_index(v, 2, "setpoint_source_code")?;
-                m.set_param(|p| p.setpoint_source = if i == 0 { SetpointSource::Map } else { SetpointSource::Inputs })
-            }),
-        },
-    },
-    param!(
-        304,
-        "eps_bl",
-        [eps_bl],
-        range::EPS_BL,
-        None,
-        "Boundary-layer width eps in normalised units (sign(s) -> sat(s/eps))"
-    ),
-    param!(
-        305,
-        "tau",
-        [tau],
-        range::TAU,
-        Some("s"),
-        "Reduced-model turbo time constant tau (spec section 2: constant 0.08 s)"
-    ),
-    param!(
-        306,
-        "tau_f",
-        [tau_f],
-        range::TAU_F,
-        Some("s"),
-        "Set-point prefilter time constant (derivative fed forward)"
-    ),
-    param!(307, "w_scale", [w_scale], range::W_SCALE, Some("kg/s"), "Normalisation of s1 = (W_c - W_c_ref)/w_scale"),
-    param!(308, "p_scale", [p_scale], range::P_SCALE, Some("Pa"), "Normalisation of s2 = (p_em - p_em_ref)/p_scale"),
-    param!(309, "sta_k1[1]", [sta_k1[0]], range::GAIN, None, "STA/CESTA gain k1 of the W_c channel (normalised)"),
-    param!(310, "sta_k1[2]", [sta_k1[1]], range::GAIN, None, "STA/CESTA gain k1 of the p_em channel"),
-    param!(311, "sta_k2[1]", [sta_k2[0]], range::GAIN, None, "STA/CESTA gain k2 of the W_c channel"),
-    param!(312, "sta_k2[2]", [sta_k2[1]], range::GAIN, None, "STA/CESTA gain k2 of the p_em channel"),
-    param!(313, "vg_eps", [vg_eps], range::VG_EPS_BETA, None, "VGSTA epsilon (thesis 5.23)"),
-    param!(314, "vg_beta", [vg_beta], range::VG_EPS_BETA, None, "VGSTA beta (thesis 5.23)"),
-    param!(315, "vg_delta", [vg_delta], range::GAIN, None, "VGSTA delta (thesis 5.23)"),
-    param!(316, "vg_k3", [vg_k3], range::GAIN0, None, "VGSTA linear gain k3 (thesis 5.16)"),
-    param!(317, "vg_delta_bar[1]", [vg_delta_bar[0]], range::VG_DELTA_BAR, None, "VGSTA EGR fault bound in rho2"),
-    param!(318, "vg_delta_bar[2]", [vg_delta_bar[1]], range::VG_DELTA_BAR, None, "VGSTA VGT fault bound in rho2"),
-    param!(319, "vg_k1_max", [vg_k1_max], range::VG_K1_MAX, None, "Cap of the VGSTA gain k1"),
-    param!(320, "ism_lambda", [ism_lambda], range::GAIN, Some("1/s"), "ISM Lambda"),
-    param!(321, "ism_m", [ism_m], range::GAIN, None, "ISM M"),
-    param!(322, "ism_sigma", [ism_sigma], range::ISM_SIGMA, Some("1/s"), "ISM sigma (leakage of the integral)"),
-    param!(323, "pi_kp[1]", [pi_kp[0]], range::GAIN0, Some("1/s"), "PI proportional gain, W_c channel"),
-    param!(324, "pi_kp[2]", [pi_kp[1]], range::GAIN0, Some("1/s"), "PI proportional gain, p_em channel"),
-    param!(325, "pi_ki[1]", [pi_ki[0]], range::GAIN0, None, "PI integral gain, W_c channel [1/s2]"),
-    param!(326, "pi_ki[2]", [pi_ki[1]], range::GAIN0, None, "PI integral gain, p_em channel [1/s2]"),
-    param!(327, "gamma[1]", [gamma[0]], range::GAIN0, Some("1/s"), "Adaptation gain of Delta_hat_egr (normalised law)"),
-    param!(328, "gamma[2]", [gamma[1]], range::GAIN0, Some("1/s"), "Adaptation gain of Delta_hat_vgt"),
-    param!(329, "phi0", [phi0], range::PHI0, None, "Regressor normalisation phi0"),
-    param!(330, "delta_min", [delta_min], range::DELTA_MIN, None, "Projection lower bound of Delta_hat"),
-    param!(331, "delta_max", [delta_max], range::DELTA_MAX, None, "Projection upper bound of Delta_hat"),
-    param!(
-        332,
-        "fdi_threshold[1]",
-        [fdi_threshold[0]],
-        range::FDI_THRESHOLD,
-        None,
-        "Detection threshold on |Delta_hat_egr|"
-    ),
-    param!(
-        333,
-        "fdi_threshold[2]",
-        [fdi_threshold[1]],
-        range::FDI_THRESHOLD,
-        None,
-        "Detection threshold on |Delta_hat_vgt|"
-    ),
-    param!(334, "fdi_hold", [fdi_hold], range::HOLD, Some("s"), "Detection hold time"),
-    param!(335, "fdi_gate", [fdi_gate], range::HOLD, Some("s"), "Detection gated for this long after a set-point step"),
-    param!(
-        336,
-        "leak_threshold",
-        [leak_threshold],
-        range::LEAK_THRESHOLD,
-        Some("kg/s"),
-        "Leak detection threshold on leak_hat_egr"
-    ),
-    param!(
-        337,
-        "leak_window",
-        [leak_window],
-        range::LEAK_WINDOW,
-        Some("s"),
-        "Forgetting window of the leak regression (excess EGR flow from the intake balance on nominal valve flow and a constant)"
-    ),
-    param!(
-        338,
-        "leak_ridge",
-        [leak_ridge],
-        range::LEAK_RIDGE,
-        None,
-        "Ridge weight of the additive leak in the regression (prefers the multiplicative explanation when the data cannot tell them apart)"
-    ),
-    param!(340, "u_egr_min", [u_egr_min], range::U_EGR, Some("%"), "Lower EGR command limit"),
-    param!(
-        341,
-        "u_egr_max",
-        [u_egr_max],
-        range::U_EGR,
-        Some("%"),
-        "Upper EGR command limit (f_egr is flat above 80.06 %)"
-    ),
-    param!(342, "u_vgt_min", [u_vgt_min], range::U_VGT, Some("%"), "Lower VGT command limit"),
-    param!(343, "u_vgt_max", [u_vgt_max], range::U_VGT, Some("%"), "Upper VGT command limit"),
-    param!(
-        344,
-        "u_egr_start",
-        [u_egr_start],
-        range::U_EGR,
-        Some("%"),
-        "Bumpless start EGR position (output before the first sample; the integrators start so that the first command equals it)"
-    ),
-    param!(345, "u_vgt_start", [u_vgt_start], range::U_VGT, Some("%"), "Bumpless start VGT position"),
-    param!(
-        346,
-        "pem_bracket_min",
-        [pem_bracket_min],
-        range::PEM_BRACKET_MIN,
-        None,
-        "Lower clamp of the bracket in the p_em^d formula (spec section 1)"
-    ),
-    param!(
-        347,
-        "step_n_e",
-        [step_n_e],
-        range::STEP_N_E,
-        Some("rpm"),
-        "A change of n_e above this in one sample counts as a set-point step (FDI gating)"
-    ),
-    param!(
-        348,
-        "step_u_delta",
-        [step_u_delta],
-        range::STEP_U_DELTA,
-        Some("mg/cycle"),
-        "A change of u_delta above this in one sample counts as a set-point step"
-    ),
-    param!(
-        349,
-        "step_rel",
-        [step_rel],
-        range::STEP_REL,
-        None,
-        "A relative change of the raw W_c^d or p_em^d above this in one sample counts as a set-point step"
-    ),
-    param!(
-        350,
-        "tau_op",
-        [tau_op],
-        range::TAU_OP,
-        Some("s"),
-        "Time constant of the n_e / u_delta filter of the reduced-model drift (0 = off)"
-    ),
-    param!(
-        351,
-        "sat_hyst",
-        [sat_hyst],
-        range::SAT_HYST,
-        Some("%"),
-        "Saturation hysteresis: a saturated actuator leaves the reallocated mode when its demand is this far inside its range"
-    ),
-    param!(352, "rate_egr", [rate_egr], range::RATE, None, "Slew-rate limit of the EGR command [%/s] (0 = off)"),
-    param!(353, "rate_vgt", [rate_vgt], range::RATE, None, "Slew-rate limit of the VGT command [%/s] (0 = off)"),
-    Var {
-        vr: 354,
-        name: "freeze_all",
-        description: "Freeze both fault estimates while either actuator is saturated",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Boolean {
-            get: |m: &AirPathFTC| m.params.freeze_all,
-            set: Some(|m: &mut AirPathFTC, v| m.set_param(|p| p.freeze_all = v)),
-        },
-    },
-    param!(355, "cesta_k1[1]", [cesta_k1[0]], range::GAIN, None, "STA gain k1 of CESTA / CESTA_L2, W_c channel"),
-    param!(356, "cesta_k1[2]", [cesta_k1[1]], range::GAIN, None, "STA gain k1 of CESTA / CESTA_L2, p_em channel"),
-    param!(
-        357,
-        "cesta_k2[1]",
-        [cesta_k2[0]],
-        range::GAIN,
-        None,
-        "STA gain k2 of CESTA / CESTA_L2 (and K2 of the 6.13 law), W_c channel"
-    ),
-    param!(358, "cesta_k2[2]", [cesta_k2[1]], range::GAIN, None, "STA gain k2 of CESTA / CESTA_L2, p_em channel"),
-    param!(359, "isma_m", [isma_m], range::GAIN, None, "M of ISM_ADAPTIVE"),
-    param!(
-        360,
-        "leak_delta_max",
-        [leak_delta_max],
-        range::LEAK_DELTA_MAX,
-        None,
-        "The leak hypothesis needs the regression's multiplicative part |Delta_ls| <= this"
-    ),
-    param!(
-        361,
-        "leak_reset",
-        [leak_reset],
-        range::LEAK_RESET,
-        Some("kg/s"),
-        "Prediction error of the leak regression that restarts it (fault onset)"
-    ),
-    param!(
-        365,
-        "lambda_min",
-        [lambda_min],
-        range::LAMBDA_MIN,
-        None,
-        "Smoke limit: lowest oxygen/fuel ratio lambda_O that the fuel limit u_delta_max allows"
-    ),
-    param!(
-        366,
-        "fdi_gate_rel",
-        [fdi_gate_rel],
-        range::FDI_GATE_REL,
-        None,
-        "Detection also gated while the prefiltered W_c_ref or p_em_ref lags its raw target by more than this (relative; ramps, start-up)"
-    ),
-    param!(
-        367,
-        "bumpless_v_max",
-        [bumpless_v_max],
-        range::BUMPLESS_V_MAX,
-        None,
-        "Bound of the start-up sdot that the bumpless integrator initialisation reproduces (normalised units/s); beyond it the start positions are taken as not the plant's"
-    ),
-    local!(600, "s1", s1, None, "Normalised sliding variable s1"),
-    local!(601, "s2", s2, None, "Normalised sliding variable s2"),
-    local!(602, "z1", z1, None, "Integrator state of row 1 (STA z, ISM z_I or PI)"),
-    local!(603, "z2", z2, None, "Integrator state of row 2"),
-    local!(604, "v1", v1, None, "Desired ds1/dt (normalised)"),
-    local!(605, "v2", v2, None, "Desired ds2/dt (normalised)"),
-    local!(606, "eta_cmt", eta_cmt, None, "Scheduled eta_c eta_tm on the measured signals"),
-    local!(607, "eta_cmt_ref", eta_cmt_ref, None, "eta_c eta_tm at the set-point"),
-    local!(608, "a", a, Some("1/s"), "Reduced-model a (thesis 5.11)"),
-    local!(609, "b", b, Some("1/s"), "Reduced-model b (corrected, spec section 1)"),
-    local!(610, "k1_1", k1_1, None, "k1 gain of row 1 in use (VGSTA variable gain)"),
-    local!(611, "k1_2", k1_2, None, "k1 gain of row 2 in use"),
-    local!(612, "W_c_ref_raw", W_c_ref_raw, Some("kg/s"), "Unfiltered W_c^d"),
-    local!(613, "p_em_ref_raw", p_em_ref_raw, Some("Pa"), "Unfiltered p_em^d"),
-    local!(614, "W_egr_cmd", W_egr_cmd, Some("kg/s"), "Nominal EGR valve flow of the command"),
-    local!(615, "W_t_cmd", W_t_cmd, Some("kg/s"), "Nominal turbine flow of the command"),
-    local!(616, "W_egr_meas", W_egr_meas, Some("kg/s"), "EGR flow from the intake-manifold balance (filtered)"),
-    Var {
-        vr: 617,
-        name: "fault_egr_type",
-        description: "EGR fault type: +1 over-flow, -1 under-flow, 0 none",
-        causality: Causality::Local,
-        variability: Variability::Discrete,
-        kind: Kind::Integer { min: None, max: None, get: |m: &AirPathFTC| m.out().fault_egr_type, set: None },
-    },
-    Var {
-        vr: 618,
-        name: "fault_vgt_type",
-        description: "VGT fault type: +1 over-flow, -1 under-flow, 0 none",
-        causality: Causality::Local,
-        variability: Variability::Discrete,
-        kind: Kind::Integer { min: None, max: None, get: |m: &AirPathFTC| m.out().fault_vgt_type, set: None },
-    },
-    Var {
-        vr: 619,
-        name: "fdi_gated",
-        description: "Detection gated (within fdi_gate after a set-point step)",
-        causality: Causality::Local,
-        variability: Variability::Discrete,
-        kind: Kind::Boolean { get: |m: &AirPathFTC| m.out().fdi_gated, set: None },
-    },
-    Var {
-        vr: 620,
-        name: "samples",
-        description: "Number of controller samples taken",
-        causality: Causality::Local,
-        variability: Variability::Discrete,
-        kind: Kind::Integer {
-            min: None,
-            max: None,
-            get: |m: &AirPathFTC| m.out().samples.min(i32::MAX as u64) as i32,
-            set: None,
-        },
-    },
 ];
+
+/// Locals (value references 6xx).
+static LOCALS: &[Var<AirPathFTC>] = &[
+    Var::local(600, "s1", None, |m| m.out().s1, "Normalised sliding variable s1"),
+    Var::local(601, "s2", None, |m| m.out().s2, "Normalised sliding variable s2"),
+    Var::local(602, "z1", None, |m| m.out().z1, "Integrator state of row 1 (STA z, ISM z_I or PI)"),
+    Var::local(603, "z2", None, |m| m.out().z2, "Integrator state of row 2"),
+    Var::local(604, "v1", None, |m| m.out().v1, "Desired ds1/dt (normalised)"),
+    Var::local(605, "v2", None, |m| m.out().v2, "Desired ds2/dt (normalised)"),
+    Var::local(606, "eta_cmt", None, |m| m.out().eta_cmt, "Scheduled eta_c eta_tm on the measured signals"),
+    Var::local(607, "eta_cmt_ref", None, |m| m.out().eta_cmt_ref, "eta_c eta_tm at the set-point"),
+    Var::local(608, "a", Some("1/s"), |m| m.out().a, "Reduced-model a (thesis 5.11)"),
+    Var::local(609, "b", Some("1/s"), |m| m.out().b, "Reduced-model b (corrected, spec section 1)"),
+    Var::local(610, "k1_1", None, |m| m.out().k1_1, "k1 gain of row 1 in use (VGSTA variable gain)"),
+    Var::local(611, "k1_2", None, |m| m.out().k1_2, "k1 gain of row 2 in use"),
+    Var::local(612, "W_c_ref_raw", Some("kg/s"), |m| m.out().W_c_ref_raw, "Unfiltered W_c^d"),
+    Var::local(613, "p_em_ref_raw", Some("Pa"), |m| m.out().p_em_ref_raw, "Unfiltered p_em^d"),
+    Var::local(614, "W_egr_cmd", Some("kg/s"), |m| m.out().W_egr_cmd, "Nominal EGR valve flow of the command"),
+    Var::local(615, "W_t_cmd", Some("kg/s"), |m| m.out().W_t_cmd, "Nominal turbine flow of the command"),
+    Var::local(
+        616,
+        "W_egr_meas",
+        Some("kg/s"),
+        |m| m.out().W_egr_meas,
+        "EGR flow from the intake-manifold balance (filtered)",
+    ),
+    Var::integer_local(
+        617,
+        "fault_egr_type",
+        |m| m.out().fault_egr_type,
+        "EGR fault type: +1 over-flow, -1 under-flow, 0 none",
+    ),
+    Var::integer_local(
+        618,
+        "fault_vgt_type",
+        |m| m.out().fault_vgt_type,
+        "VGT fault type: +1 over-flow, -1 under-flow, 0 none",
+    ),
+    Var::bool_local(
+        619,
+        "fdi_gated",
+        |m| m.out().fdi_gated,
+        "Detection gated (within fdi_gate after a set-point step)",
+    ),
+    Var::integer_local(
+        620,
+        "samples",
+        |m| m.out().samples.min(i32::MAX as u64) as i32,
+        "Number of controller samples taken",
+    ),
+];
+
+/// The variable table of AirPathFTC.fmu: inputs and outputs, the parameters (declared in
+/// [`crate::params`]), the locals. Built once per process.
+pub static VARIABLES: LazyLock<Vec<Var<AirPathFTC>>> =
+    LazyLock::new(|| [SIGNALS, &Params::variables::<AirPathFTC>(), LOCALS].concat());
+
+impl Parameterised<Params> for AirPathFTC {
+    fn parameters(&self) -> &Params {
+        &self.params
+    }
+
+    fn update_parameters(&mut self, f: &mut dyn FnMut(&mut Params)) -> SetResult {
+        self.set_param(f)
+    }
+}
 
 impl Slave for AirPathFTC {
     const INFO: ModelInfo = ModelInfo {
@@ -770,7 +398,7 @@ impl Slave for AirPathFTC {
     };
 
     fn variables() -> &'static [Var<Self>] {
-        VARIABLES
+        &VARIABLES
     }
 
     fn instantiate(_resource_dir: Option<&Path>, _log: &Logger) -> Result<Self, String> {
@@ -880,10 +508,11 @@ impl Slave for AirPathFTC {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fmi2::{Causality, Kind};
 
     #[test]
     fn table_is_consistent_and_complete() {
-        fmi2::variables::check_table(VARIABLES).unwrap();
+        fmi2::variables::check_table(&VARIABLES).unwrap();
         for name in [
             "n_e",
             "u_delta",
@@ -925,7 +554,7 @@ mod tests {
         ] {
             assert!(VARIABLES.iter().any(|v| v.name == name), "{name} missing");
         }
-        for v in VARIABLES {
+        for v in VARIABLES.iter() {
             let range = match v.causality {
                 Causality::Input => 100..200,
                 Causality::Output => 200..300,
@@ -933,10 +562,6 @@ mod tests {
                 _ => 600..700,
             };
             assert!(range.contains(&v.vr), "{} has VR {}", v.name, v.vr);
-        }
-        assert_eq!(ALGORITHM_ITEMS.len(), Algorithm::ALL.len());
-        for (a, (n, _)) in Algorithm::ALL.iter().zip(ALGORITHM_ITEMS) {
-            assert_eq!(a.name(), *n);
         }
     }
 

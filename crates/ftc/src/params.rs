@@ -3,271 +3,194 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Control algorithm.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[allow(non_camel_case_types, clippy::upper_case_acronyms)]
-pub enum Algorithm {
-    /// Super-twisting (thesis 5.1–5.2, §5.4).
-    STA,
-    /// Variable-gain STA (thesis 5.15–5.24, §5.5).
-    VGSTA,
-    /// Certainty-equivalence STA with the sign-integral law (thesis 6.9–6.13, MIMO form of spec §1).
-    CESTA,
-    /// CESTA with the Lyapunov-2 law (thesis §6.3.1.2, the spec's CESTA_ALT).
-    CESTA_L2,
-    /// Integral sliding mode (spec §1 "ISM": the thesis's (6.40) is degenerate).
-    ISM,
-    /// ISM with adaptive part (thesis 6.44–6.47, spec ISMA).
-    ISM_ADAPTIVE,
-    /// Decoupled PI baseline on the same outputs (through the same model decoupling).
-    PI,
+fmi2::enumeration! {
+    /// Control algorithm.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+    #[allow(non_camel_case_types, clippy::upper_case_acronyms)]
+    pub enum Algorithm: "Algorithm" {
+        STA = "STA", "Super-twisting algorithm (thesis 5.1-5.2, spec controller.md section 4)";
+        VGSTA = "VGSTA", "Variable-gain STA (thesis 5.15-5.24)";
+        CESTA = "CESTA", "Certainty-equivalence STA with the sign-integral adaptation law (thesis 6.13, MIMO normalised form)";
+        CESTA_L2 = "CESTA_L2", "CESTA with the Lyapunov-2 adaptation law (thesis 6.3.1.2, spec CESTA_ALT)";
+        ISM = "ISM", "Integral sliding mode (spec section 1 ISM formulation)";
+        ISM_ADAPTIVE = "ISM_ADAPTIVE", "ISM with the adaptive part (thesis 6.44-6.47, spec ISMA)";
+        PI = "PI", "Decoupled PI baseline on the same W_c / p_em outputs";
+    }
 }
 
 impl Algorithm {
-    /// All algorithms in FMI enumeration order (value = index + 1).
-    pub const ALL: [Algorithm; 7] = [
-        Algorithm::STA,
-        Algorithm::VGSTA,
-        Algorithm::CESTA,
-        Algorithm::CESTA_L2,
-        Algorithm::ISM,
-        Algorithm::ISM_ADAPTIVE,
-        Algorithm::PI,
-    ];
-
-    /// The name (as in the FMI enumeration).
-    pub fn name(self) -> &'static str {
-        match self {
-            Algorithm::STA => "STA",
-            Algorithm::VGSTA => "VGSTA",
-            Algorithm::CESTA => "CESTA",
-            Algorithm::CESTA_L2 => "CESTA_L2",
-            Algorithm::ISM => "ISM",
-            Algorithm::ISM_ADAPTIVE => "ISM_ADAPTIVE",
-            Algorithm::PI => "PI",
-        }
-    }
-
     /// Whether the algorithm has an adaptive fault estimate Δ̂.
     pub fn adaptive(self) -> bool {
         matches!(self, Algorithm::CESTA | Algorithm::CESTA_L2 | Algorithm::ISM_ADAPTIVE)
     }
 }
 
-/// Discretisation of the discontinuous terms at the sample period.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[allow(clippy::upper_case_acronyms)]
-pub enum Discretisation {
-    /// Explicit Euler with sign(s).
-    Euler,
-    /// sign(s) replaced by sat(s/ε) (spec §6).
-    BoundaryLayer,
-    /// Implicit (Brogliato–Polyakov–Efimov) discretisation of the STA (spec §6).
-    Implicit,
+fmi2::enumeration! {
+    /// Discretisation of the discontinuous terms at the sample period.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+    #[allow(clippy::upper_case_acronyms)]
+    pub enum Discretisation: "Discretisation" {
+        Euler = "EULER", "Explicit Euler with sign(s)";
+        BoundaryLayer = "BOUNDARY_LAYER", "sign(s) replaced by sat(s/eps_bl)";
+        Implicit = "IMPLICIT", "Implicit (Brogliato-Polyakov-Efimov) discretisation of the STA";
+    }
 }
 
-impl Discretisation {
-    /// All variants in FMI enumeration order.
-    pub const ALL: [Discretisation; 3] =
-        [Discretisation::Euler, Discretisation::BoundaryLayer, Discretisation::Implicit];
+fmi2::enumeration! {
+    /// Source of the λ_O / x_egr set-points.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+    pub enum SetpointSource: "SetpointSource" {
+        Map = "MAP", "lambda_O / x_egr set-points from the generated map (spec section 3)";
+        Inputs = "INPUTS", "lambda_O / x_egr set-points from the inputs lambda_O_ref_in, x_egr_ref_in";
+    }
 }
 
-/// Source of the λ_O / x_egr set-points.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum SetpointSource {
-    /// The generated map (spec §3).
-    Map,
-    /// The inputs `lambda_O_ref_in`, `x_egr_ref_in`.
-    Inputs,
-}
+fmi2::parameters! {
+    /// Every gain, threshold and option of the controller, each declared once here (field,
+    /// default, description, range, FMU variable rows; `docs/fmi-design.md#declaring-variables`).
+    /// The defaults are the working values of docs/controller.md#default-gains.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(default, deny_unknown_fields)]
+    pub struct Params {
+        algorithm: Algorithm = Algorithm::CESTA_L2, "Control algorithm" =>
+            enumeration 300 "algorithm" [algorithm] (362 "algorithm_code") "";
+        discretisation: Discretisation = Discretisation::BoundaryLayer, "Discretisation of the sliding-mode terms (spec section 6)" =>
+            enumeration 302 "discretisation" [discretisation] (363 "discretisation_code") "";
+        setpoint_source: SetpointSource = SetpointSource::Map, "Source of the lambda_O / x_egr set-points" =>
+            enumeration 303 "setpoint_source" [setpoint_source] (364 "setpoint_source_code") "";
+        sample_period: f64 = 0.01, "Controller sample period Ts (own sample clock t_k = t0 + k Ts), in [1e-4, 0.1] s" =>
+            real 301 "sample_period" [sample_period] (Some("s"), range::SAMPLE_PERIOD) "";
+        eps_bl: f64 = 0.05, "Boundary-layer width eps in normalised units (sign(s) -> sat(s/eps))" =>
+            real 304 "eps_bl" [eps_bl] (None, range::EPS_BL) "";
+        tau: f64 = 0.08, "Reduced-model turbo time constant tau (spec section 2: constant 0.08 s)" =>
+            real 305 "tau" [tau] (Some("s"), range::TAU) "";
+        tau_f: f64 = 0.3, "Set-point prefilter time constant (derivative fed forward)" =>
+            real 306 "tau_f" [tau_f] (Some("s"), range::TAU_F) "";
+        w_scale: f64 = 0.1, "Normalisation of s1 = (W_c - W_c_ref)/w_scale" =>
+            real 307 "w_scale" [w_scale] (Some("kg/s"), range::W_SCALE) "";
+        p_scale: f64 = 1e5, "Normalisation of s2 = (p_em - p_em_ref)/p_scale" =>
+            real 308 "p_scale" [p_scale] (Some("Pa"), range::P_SCALE) "";
+        sta_k1: [f64; 2] = [3.0, 3.0], "STA/CESTA gain k1 of the" =>
+            real 309 "sta_k1[1]" [sta_k1[0]] (None, range::GAIN) " W_c channel (normalised)",
+            real 310 "sta_k1[2]" [sta_k1[1]] (None, range::GAIN) " p_em channel";
+        sta_k2: [f64; 2] = [3.0, 3.0], "STA/CESTA gain k2 of the" =>
+            real 311 "sta_k2[1]" [sta_k2[0]] (None, range::GAIN) " W_c channel",
+            real 312 "sta_k2[2]" [sta_k2[1]] (None, range::GAIN) " p_em channel";
+        /// STA gains k1 of CESTA / CESTA_L2. Inside the boundary layer k1/√ε is the proportional gain
+        /// of the (linear) law: 3.6, above the STA's 3, damps the loop so that the EGR command moves
+        /// less than the STA's (total variation) on the thesis scenarios (`examples/closed_loop.rs`).
+        cesta_k1: [f64; 2] = [3.6, 3.6], "STA gain k1 of CESTA / CESTA_L2" =>
+            real 355 "cesta_k1[1]" [cesta_k1[0]] (None, range::GAIN) ", W_c channel",
+            real 356 "cesta_k1[2]" [cesta_k1[1]] (None, range::GAIN) ", p_em channel";
+        cesta_k2: [f64; 2] = [2.8, 2.8], "STA gain k2 of CESTA / CESTA_L2" =>
+            real 357 "cesta_k2[1]" [cesta_k2[0]] (None, range::GAIN) " (and K2 of the 6.13 law), W_c channel",
+            real 358 "cesta_k2[2]" [cesta_k2[1]] (None, range::GAIN) ", p_em channel";
+        vg_eps: f64 = 0.3, "VGSTA epsilon (thesis 5.23)" =>
+            real 313 "vg_eps" [vg_eps] (None, range::VG_EPS_BETA) "";
+        vg_beta: f64 = 0.5, "VGSTA beta (thesis 5.23)" =>
+            real 314 "vg_beta" [vg_beta] (None, range::VG_EPS_BETA) "";
+        vg_delta: f64 = 1.4, "VGSTA delta (thesis 5.23)" =>
+            real 315 "vg_delta" [vg_delta] (None, range::GAIN) "";
+        vg_k3: f64 = 2.0, "VGSTA linear gain k3 (thesis 5.16)" =>
+            real 316 "vg_k3" [vg_k3] (None, range::GAIN0) "";
+        vg_delta_bar: [f64; 2] = [0.2, 0.1], "VGSTA" =>
+            real 317 "vg_delta_bar[1]" [vg_delta_bar[0]] (None, range::VG_DELTA_BAR) " EGR fault bound in rho2",
+            real 318 "vg_delta_bar[2]" [vg_delta_bar[1]] (None, range::VG_DELTA_BAR) " VGT fault bound in rho2";
+        vg_k1_max: f64 = 10.0, "Cap of the VGSTA gain k1" =>
+            real 319 "vg_k1_max" [vg_k1_max] (None, range::VG_K1_MAX) "";
+        ism_lambda: f64 = 3.0, "ISM Lambda" =>
+            real 320 "ism_lambda" [ism_lambda] (Some("1/s"), range::GAIN) "";
+        ism_m: f64 = 3.0, "ISM M" =>
+            real 321 "ism_m" [ism_m] (None, range::GAIN) "";
+        isma_m: f64 = 2.75, "M of ISM_ADAPTIVE" =>
+            real 359 "isma_m" [isma_m] (None, range::GAIN) "";
+        ism_sigma: f64 = 0.05, "ISM sigma (leakage of the integral)" =>
+            real 322 "ism_sigma" [ism_sigma] (Some("1/s"), range::ISM_SIGMA) "";
+        pi_kp: [f64; 2] = [3.0, 3.0], "PI proportional gain" =>
+            real 323 "pi_kp[1]" [pi_kp[0]] (Some("1/s"), range::GAIN0) ", W_c channel",
+            real 324 "pi_kp[2]" [pi_kp[1]] (Some("1/s"), range::GAIN0) ", p_em channel";
+        pi_ki: [f64; 2] = [3.0, 3.0], "PI integral gain" =>
+            real 325 "pi_ki[1]" [pi_ki[0]] (None, range::GAIN0) ", W_c channel [1/s2]",
+            real 326 "pi_ki[2]" [pi_ki[1]] (None, range::GAIN0) ", p_em channel [1/s2]";
+        gamma: [f64; 2] = [0.7, 0.7], "Adaptation gain of" =>
+            real 327 "gamma[1]" [gamma[0]] (Some("1/s"), range::GAIN0) " Delta_hat_egr (normalised law)",
+            real 328 "gamma[2]" [gamma[1]] (Some("1/s"), range::GAIN0) " Delta_hat_vgt";
+        phi0: f64 = 10.0, "Regressor normalisation phi0" =>
+            real 329 "phi0" [phi0] (None, range::PHI0) "";
+        delta_min: f64 = -0.8, "Projection lower bound of Delta_hat" =>
+            real 330 "delta_min" [delta_min] (None, range::DELTA_MIN) "";
+        delta_max: f64 = 3.0, "Projection upper bound of Delta_hat" =>
+            real 331 "delta_max" [delta_max] (None, range::DELTA_MAX) "";
+        fdi_threshold: [f64; 2] = [0.05, 0.08], "Detection threshold on" =>
+            real 332 "fdi_threshold[1]" [fdi_threshold[0]] (None, range::FDI_THRESHOLD) " |Delta_hat_egr|",
+            real 333 "fdi_threshold[2]" [fdi_threshold[1]] (None, range::FDI_THRESHOLD) " |Delta_hat_vgt|";
+        fdi_hold: f64 = 0.5, "Detection hold time" =>
+            real 334 "fdi_hold" [fdi_hold] (Some("s"), range::HOLD) "";
+        fdi_gate: f64 = 2.0, "Detection gated for this long after a set-point step" =>
+            real 335 "fdi_gate" [fdi_gate] (Some("s"), range::HOLD) "";
+        leak_threshold: f64 = 0.01, "Leak detection threshold on leak_hat_egr" =>
+            real 336 "leak_threshold" [leak_threshold] (Some("kg/s"), range::LEAK_THRESHOLD) "";
+        leak_window: f64 = 10.0, "Forgetting window of the leak regression (excess EGR flow from the intake balance on nominal valve flow and a constant)" =>
+            real 337 "leak_window" [leak_window] (Some("s"), range::LEAK_WINDOW) "";
+        /// Ridge weight of the additive leak in the regression (larger: data must show more clearly
+        /// that the excess flow does not scale with the valve flow before it is called a leak).
+        leak_ridge: f64 = 100.0, "Ridge weight of the additive leak in the regression (prefers the multiplicative explanation when the data cannot tell them apart)" =>
+            real 338 "leak_ridge" [leak_ridge] (None, range::LEAK_RIDGE) "";
+        leak_delta_max: f64 = 0.5, "The leak hypothesis needs the regression's multiplicative part |Delta_ls| <= this" =>
+            real 360 "leak_delta_max" [leak_delta_max] (None, range::LEAK_DELTA_MAX) "";
+        leak_reset: f64 = 0.008, "Prediction error of the leak regression that restarts it (fault onset)" =>
+            real 361 "leak_reset" [leak_reset] (Some("kg/s"), range::LEAK_RESET) "";
+        u_egr_min: f64 = 0.0, "Lower EGR command limit" =>
+            real 340 "u_egr_min" [u_egr_min] (Some("%"), range::U_EGR) "";
+        u_egr_max: f64 = 80.0, "Upper EGR command limit (f_egr is flat above 80.06 %)" =>
+            real 341 "u_egr_max" [u_egr_max] (Some("%"), range::U_EGR) "";
+        u_vgt_min: f64 = 20.0, "Lower VGT command limit" =>
+            real 342 "u_vgt_min" [u_vgt_min] (Some("%"), range::U_VGT) "";
+        u_vgt_max: f64 = 100.0, "Upper VGT command limit" =>
+            real 343 "u_vgt_max" [u_vgt_max] (Some("%"), range::U_VGT) "";
+        u_egr_start: f64 = 40.0, "Bumpless start EGR position (output before the first sample; the integrators start so that the first command equals it)" =>
+            real 344 "u_egr_start" [u_egr_start] (Some("%"), range::U_EGR) "";
+        u_vgt_start: f64 = 25.0, "Bumpless start VGT position" =>
+            real 345 "u_vgt_start" [u_vgt_start] (Some("%"), range::U_VGT) "";
+        pem_bracket_min: f64 = 0.05, "Lower clamp of the bracket in the p_em^d formula (spec section 1)" =>
+            real 346 "pem_bracket_min" [pem_bracket_min] (None, range::PEM_BRACKET_MIN) "";
+        step_n_e: f64 = 5.0, "A change of n_e above this in one sample counts as a set-point step (FDI gating)" =>
+            real 347 "step_n_e" [step_n_e] (Some("rpm"), range::STEP_N_E) "";
+        step_u_delta: f64 = 2.0, "A change of u_delta above this in one sample counts as a set-point step" =>
+            real 348 "step_u_delta" [step_u_delta] (Some("mg/cycle"), range::STEP_U_DELTA) "";
+        step_rel: f64 = 0.01, "A relative change of the raw W_c^d or p_em^d above this in one sample counts as a set-point step" =>
+            real 349 "step_rel" [step_rel] (None, range::STEP_REL) "";
+        /// Time constant of the first-order filter of n_e and u_δ in the reduced-model drift N
+        /// (0 = unfiltered) [s]. Smooths the one-sample command spikes at operating-point steps.
+        tau_op: f64 = 0.1, "Time constant of the n_e / u_delta filter of the reduced-model drift (0 = off)" =>
+            real 350 "tau_op" [tau_op] (Some("s"), range::TAU_OP) "";
+        /// Saturation hysteresis: a saturated actuator leaves the saturated (reallocated) mode only
+        /// when its unconstrained demand is this far inside the range [%].
+        sat_hyst: f64 = 0.0, "Saturation hysteresis: a saturated actuator leaves the reallocated mode when its demand is this far inside its range" =>
+            real 351 "sat_hyst" [sat_hyst] (Some("%"), range::SAT_HYST) "";
+        /// Slew-rate limit of the EGR command (0 = off) [%/s]. A rate-limited sample counts as
+        /// saturated in the limited direction for the anti-windup.
+        rate_egr: f64 = 200.0, "Slew-rate limit of the EGR command [%/s] (0 = off)" =>
+            real 352 "rate_egr" [rate_egr] (None, range::RATE) "";
+        rate_vgt: f64 = 100.0, "Slew-rate limit of the VGT command [%/s] (0 = off)" =>
+            real 353 "rate_vgt" [rate_vgt] (None, range::RATE) "";
+        /// Freeze both estimates while either actuator is saturated (the MIMO regressor is then
+        /// not valid for the unsaturated channel either).
+        freeze_all: bool = true, "Freeze both fault estimates while either actuator is saturated" =>
+            flag 354 "freeze_all" [freeze_all] () "";
+        lambda_min: f64 = 1.2, "Smoke limit: lowest oxygen/fuel ratio lambda_O that the fuel limit u_delta_max allows" =>
+            real 365 "lambda_min" [lambda_min] (None, range::LAMBDA_MIN) "";
+        /// Detection is also gated (for `fdi_gate` after) while the prefiltered W_c^d or p_em^d
+        /// differs from its raw target by more than this relative amount (ramps, start-up) [-].
+        fdi_gate_rel: f64 = 0.02, "Detection also gated while the prefiltered W_c_ref or p_em_ref lags its raw target by more than this (relative; ramps, start-up)" =>
+            real 366 "fdi_gate_rel" [fdi_gate_rel] (None, range::FDI_GATE_REL) "";
+        /// Bound of the start-up ṡ that the bumpless integrator initialisation reproduces
+        /// (normalised units/s): the model's ṡ of the start positions is kept up to this (a plant
+        /// at rest at those positions shows only the model error), beyond it the start positions
+        /// are taken as not the plant's and the law starts nearer the model's own command.
+        bumpless_v_max: f64 = 0.5, "Bound of the start-up sdot that the bumpless integrator initialisation reproduces (normalised units/s); beyond it the start positions are taken as not the plant's" =>
+            real 367 "bumpless_v_max" [bumpless_v_max] (None, range::BUMPLESS_V_MAX) "";
 
-/// Every gain, threshold and option of the controller.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Params {
-    /// Control algorithm.
-    pub algorithm: Algorithm,
-    /// Discretisation of the sliding-mode terms.
-    pub discretisation: Discretisation,
-    /// Set-point source.
-    pub setpoint_source: SetpointSource,
-    /// Sample period Ts [s].
-    pub sample_period: f64,
-    /// Boundary-layer width ε (normalised units).
-    pub eps_bl: f64,
-    /// Reduced-model turbo time constant τ [s] (spec §2: constant 0.08 s).
-    pub tau: f64,
-    /// Set-point prefilter time constant τ_f [s].
-    pub tau_f: f64,
-    /// Normalisation of s1 [kg/s].
-    pub w_scale: f64,
-    /// Normalisation of s2 [Pa].
-    pub p_scale: f64,
-    /// STA gains k1 per channel (s1, s2) [normalised^½/s].
-    pub sta_k1: [f64; 2],
-    /// STA gains k2 per channel [normalised/s²].
-    pub sta_k2: [f64; 2],
-    /// STA gains k1 of CESTA / CESTA_L2. Inside the boundary layer k1/√ε is the proportional gain
-    /// of the (linear) law: 3.6, above the STA's 3, damps the loop so that the EGR command moves
-    /// less than the STA's (total variation) on the thesis scenarios (`examples/closed_loop.rs`).
-    pub cesta_k1: [f64; 2],
-    /// STA gains k2 of CESTA / CESTA_L2 (also the K2 of the (6.13) law).
-    pub cesta_k2: [f64; 2],
-    /// VGSTA ε.
-    pub vg_eps: f64,
-    /// VGSTA β.
-    pub vg_beta: f64,
-    /// VGSTA δ.
-    pub vg_delta: f64,
-    /// VGSTA k3 (linear term).
-    pub vg_k3: f64,
-    /// VGSTA fault bounds Δ̄ (EGR, VGT) used in ρ2.
-    pub vg_delta_bar: [f64; 2],
-    /// Cap of the VGSTA k1.
-    pub vg_k1_max: f64,
-    /// ISM Λ [1/s].
-    pub ism_lambda: f64,
-    /// ISM M.
-    pub ism_m: f64,
-    /// M of ISM_ADAPTIVE.
-    pub isma_m: f64,
-    /// ISM σ (Ioannou leakage of the integral) [1/s].
-    pub ism_sigma: f64,
-    /// PI proportional gain [1/s].
-    pub pi_kp: [f64; 2],
-    /// PI integral gain [1/s²].
-    pub pi_ki: [f64; 2],
-    /// Adaptation gains γ (EGR, VGT) [1/s].
-    pub gamma: [f64; 2],
-    /// Regressor normalisation φ0.
-    pub phi0: f64,
-    /// Projection: lower bound of Δ̂.
-    pub delta_min: f64,
-    /// Projection: upper bound of Δ̂.
-    pub delta_max: f64,
-    /// Detection thresholds |Δ̂| (EGR, VGT).
-    pub fdi_threshold: [f64; 2],
-    /// Hold time of the detection [s].
-    pub fdi_hold: f64,
-    /// Detection gated for this long after a set-point step [s].
-    pub fdi_gate: f64,
-    /// Leak detection threshold on leak_hat_egr [kg/s].
-    pub leak_threshold: f64,
-    /// Forgetting window of the leak regression [s].
-    pub leak_window: f64,
-    /// Ridge weight of the additive leak in the regression (larger: data must show more clearly
-    /// that the excess flow does not scale with the valve flow before it is called a leak).
-    pub leak_ridge: f64,
-    /// The leak hypothesis needs the regression's multiplicative part |Δ_ls| ≤ this.
-    pub leak_delta_max: f64,
-    /// Prediction error of the leak regression that restarts it (fault onset) [kg/s].
-    pub leak_reset: f64,
-    /// Lower EGR limit [%].
-    pub u_egr_min: f64,
-    /// Upper EGR limit [%] (f_egr is flat above 80.06 %, spec §1).
-    pub u_egr_max: f64,
-    /// Lower VGT limit [%].
-    pub u_vgt_min: f64,
-    /// Upper VGT limit [%].
-    pub u_vgt_max: f64,
-    /// Bumpless start EGR position [%].
-    pub u_egr_start: f64,
-    /// Bumpless start VGT position [%].
-    pub u_vgt_start: f64,
-    /// Lower clamp of the p_em^d bracket (spec §1: 0.05).
-    pub pem_bracket_min: f64,
-    /// A change of n_e larger than this in one sample is a set-point step [rpm].
-    pub step_n_e: f64,
-    /// A change of u_δ larger than this in one sample is a set-point step [mg/cycle].
-    pub step_u_delta: f64,
-    /// A relative change of the raw W_c^d or p_em^d larger than this in one sample is a step.
-    pub step_rel: f64,
-    /// Time constant of the first-order filter of n_e and u_δ in the reduced-model drift N
-    /// (0 = unfiltered) [s]. Smooths the one-sample command spikes at operating-point steps.
-    pub tau_op: f64,
-    /// Saturation hysteresis: a saturated actuator leaves the saturated (reallocated) mode only
-    /// when its unconstrained demand is this far inside the range [%].
-    pub sat_hyst: f64,
-    /// Slew-rate limit of the EGR command (0 = off) [%/s]. A rate-limited sample counts as
-    /// saturated in the limited direction for the anti-windup.
-    pub rate_egr: f64,
-    /// Slew-rate limit of the VGT command (0 = off) [%/s].
-    pub rate_vgt: f64,
-    /// Freeze both estimates while either actuator is saturated (the MIMO regressor is then
-    /// not valid for the unsaturated channel either).
-    pub freeze_all: bool,
-    /// Smoke limit: the lowest oxygen/fuel ratio λ_O the fuel limit `u_delta_max` allows [-].
-    pub lambda_min: f64,
-    /// Detection is also gated (for `fdi_gate` after) while the prefiltered W_c^d or p_em^d
-    /// differs from its raw target by more than this relative amount (ramps, start-up) [-].
-    pub fdi_gate_rel: f64,
-    /// Bound of the start-up ṡ that the bumpless integrator initialisation reproduces
-    /// (normalised units/s): the model's ṡ of the start positions is kept up to this (a plant
-    /// at rest at those positions shows only the model error), beyond it the start positions
-    /// are taken as not the plant's and the law starts nearer the model's own command.
-    pub bumpless_v_max: f64,
-}
-
-impl Default for Params {
-    /// The working gains of spec §4 with the recommended design of spec §6.
-    fn default() -> Self {
-        Params {
-            algorithm: Algorithm::CESTA_L2,
-            discretisation: Discretisation::BoundaryLayer,
-            setpoint_source: SetpointSource::Map,
-            sample_period: 0.01,
-            eps_bl: 0.05,
-            tau: 0.08,
-            tau_f: 0.3,
-            w_scale: 0.1,
-            p_scale: 1e5,
-            sta_k1: [3.0, 3.0],
-            sta_k2: [3.0, 3.0],
-            cesta_k1: [3.6, 3.6],
-            cesta_k2: [2.8, 2.8],
-            vg_eps: 0.3,
-            vg_beta: 0.5,
-            vg_delta: 1.4,
-            vg_k3: 2.0,
-            vg_delta_bar: [0.2, 0.1],
-            vg_k1_max: 10.0,
-            ism_lambda: 3.0,
-            ism_m: 3.0,
-            isma_m: 2.75,
-            ism_sigma: 0.05,
-            pi_kp: [3.0, 3.0],
-            pi_ki: [3.0, 3.0],
-            gamma: [0.7, 0.7],
-            phi0: 10.0,
-            delta_min: -0.8,
-            delta_max: 3.0,
-            fdi_threshold: [0.05, 0.08],
-            fdi_hold: 0.5,
-            fdi_gate: 2.0,
-            leak_threshold: 0.01,
-            leak_window: 10.0,
-            leak_ridge: 100.0,
-            leak_delta_max: 0.5,
-            leak_reset: 0.008,
-            u_egr_min: 0.0,
-            u_egr_max: 80.0,
-            u_vgt_min: 20.0,
-            u_vgt_max: 100.0,
-            u_egr_start: 40.0,
-            u_vgt_start: 25.0,
-            pem_bracket_min: 0.05,
-            step_n_e: 5.0,
-            step_u_delta: 2.0,
-            step_rel: 0.01,
-            tau_op: 0.1,
-            sat_hyst: 0.0,
-            rate_egr: 200.0,
-            rate_vgt: 100.0,
-            freeze_all: true,
-            lambda_min: 1.2,
-            fdi_gate_rel: 0.02,
-            bumpless_v_max: 0.5,
-        }
     }
 }
 
@@ -363,53 +286,12 @@ fn in_range(name: &str, v: f64, r: Range) -> Result<(), String> {
 }
 
 impl Params {
-    /// Checks every value against its declared range ([`range`]) and the relations between
-    /// them; `Err` names the first invalid parameter.
+    /// Checks every value against its declared range ([`Params::RANGES`], from [`range`]) and
+    /// the relations between them; `Err` names the first invalid parameter.
     pub fn validate(&self) -> Result<(), String> {
-        use range::*;
-        let ch = in_range;
-        ch("sample_period", self.sample_period, SAMPLE_PERIOD)?;
-        ch("eps_bl", self.eps_bl, EPS_BL)?;
-        ch("tau", self.tau, TAU)?;
-        ch("tau_f", self.tau_f, TAU_F)?;
-        ch("w_scale", self.w_scale, W_SCALE)?;
-        ch("p_scale", self.p_scale, P_SCALE)?;
-        for i in 0..2 {
-            ch("sta_k1", self.sta_k1[i], GAIN)?;
-            ch("sta_k2", self.sta_k2[i], GAIN)?;
-            ch("cesta_k1", self.cesta_k1[i], GAIN)?;
-            ch("cesta_k2", self.cesta_k2[i], GAIN)?;
-            ch("vg_delta_bar", self.vg_delta_bar[i], VG_DELTA_BAR)?;
-            ch("pi_kp", self.pi_kp[i], GAIN0)?;
-            ch("pi_ki", self.pi_ki[i], GAIN0)?;
-            ch("gamma", self.gamma[i], GAIN0)?;
-            ch("fdi_threshold", self.fdi_threshold[i], FDI_THRESHOLD)?;
+        for r in Self::RANGES.iter() {
+            in_range(r.name, (r.get)(self), (r.min, r.max))?;
         }
-        ch("vg_eps", self.vg_eps, VG_EPS_BETA)?;
-        ch("vg_beta", self.vg_beta, VG_EPS_BETA)?;
-        ch("vg_delta", self.vg_delta, GAIN)?;
-        ch("vg_k3", self.vg_k3, GAIN0)?;
-        ch("vg_k1_max", self.vg_k1_max, VG_K1_MAX)?;
-        ch("ism_lambda", self.ism_lambda, GAIN)?;
-        ch("ism_m", self.ism_m, GAIN)?;
-        ch("isma_m", self.isma_m, GAIN)?;
-        ch("ism_sigma", self.ism_sigma, ISM_SIGMA)?;
-        ch("phi0", self.phi0, PHI0)?;
-        ch("delta_min", self.delta_min, DELTA_MIN)?;
-        ch("delta_max", self.delta_max, DELTA_MAX)?;
-        ch("fdi_hold", self.fdi_hold, HOLD)?;
-        ch("fdi_gate", self.fdi_gate, HOLD)?;
-        ch("leak_threshold", self.leak_threshold, LEAK_THRESHOLD)?;
-        ch("leak_window", self.leak_window, LEAK_WINDOW)?;
-        ch("leak_ridge", self.leak_ridge, LEAK_RIDGE)?;
-        ch("leak_delta_max", self.leak_delta_max, LEAK_DELTA_MAX)?;
-        ch("leak_reset", self.leak_reset, LEAK_RESET)?;
-        ch("u_egr_min", self.u_egr_min, U_EGR)?;
-        ch("u_egr_max", self.u_egr_max, U_EGR)?;
-        ch("u_vgt_min", self.u_vgt_min, U_VGT)?;
-        ch("u_vgt_max", self.u_vgt_max, U_VGT)?;
-        ch("u_egr_start", self.u_egr_start, U_EGR)?;
-        ch("u_vgt_start", self.u_vgt_start, U_VGT)?;
         if self.u_egr_min >= self.u_egr_max {
             return Err(format!(
                 "EGR limits must satisfy 0 <= u_egr_min < u_egr_max <= 100, got [{}, {}]",
@@ -434,17 +316,6 @@ impl Params {
                 self.u_vgt_min, self.u_vgt_max, self.u_vgt_start
             ));
         }
-        ch("pem_bracket_min", self.pem_bracket_min, PEM_BRACKET_MIN)?;
-        ch("step_n_e", self.step_n_e, STEP_N_E)?;
-        ch("step_u_delta", self.step_u_delta, STEP_U_DELTA)?;
-        ch("step_rel", self.step_rel, STEP_REL)?;
-        ch("tau_op", self.tau_op, TAU_OP)?;
-        ch("sat_hyst", self.sat_hyst, SAT_HYST)?;
-        ch("rate_egr", self.rate_egr, RATE)?;
-        ch("rate_vgt", self.rate_vgt, RATE)?;
-        ch("lambda_min", self.lambda_min, LAMBDA_MIN)?;
-        ch("fdi_gate_rel", self.fdi_gate_rel, FDI_GATE_REL)?;
-        ch("bumpless_v_max", self.bumpless_v_max, BUMPLESS_V_MAX)?;
         Ok(())
     }
 }

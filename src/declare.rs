@@ -1,0 +1,437 @@
+//! Declaring a model's variables once: row constructors for the variable table, the
+//! [`parameters!`](crate::parameters) macro (one declaration per parameter generates the struct
+//! field, its default, its range, its variable-table rows and, through serde, its JSON key) and
+//! the [`enumeration!`](crate::enumeration) macro (one declaration per Enumeration generates the
+//! Rust enum, its FMI items and the Integer mirror). How to add a variable is described in
+//! `docs/fmi-design.md#declaring-variables`.
+
+use crate::variables::{Causality, Kind, SetResult, Var, Variability};
+
+impl<T> Clone for Kind<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for Kind<T> {}
+
+impl<T> Clone for Var<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for Var<T> {}
+
+impl<T> Var<T> {
+    #[allow(clippy::too_many_arguments)]
+    const fn real(
+        vr: u32,
+        name: &'static str,
+        causality: Causality,
+        variability: Variability,
+        unit: Option<&'static str>,
+        range: Option<(f64, f64)>,
+        get: fn(&T) -> f64,
+        set: Option<fn(&mut T, f64) -> SetResult>,
+        description: &'static str,
+    ) -> Self {
+        let (min, max) = match range {
+            Some((lo, hi)) => (Some(lo), Some(hi)),
+            None => (None, None),
+        };
+        Var { vr, name, description, causality, variability, kind: Kind::Real { unit, min, max, get, set } }
+    }
+
+    /// A continuous Real input, with its declared range `[min, max]` if it has one.
+    pub const fn input(
+        vr: u32,
+        name: &'static str,
+        unit: Option<&'static str>,
+        range: Option<(f64, f64)>,
+        get: fn(&T) -> f64,
+        set: fn(&mut T, f64) -> SetResult,
+        description: &'static str,
+    ) -> Self {
+        Self::real(vr, name, Causality::Input, Variability::Continuous, unit, range, get, Some(set), description)
+    }
+
+    /// A continuous Real output.
+    pub const fn output(
+        vr: u32,
+        name: &'static str,
+        unit: Option<&'static str>,
+        get: fn(&T) -> f64,
+        description: &'static str,
+    ) -> Self {
+        Self::real(vr, name, Causality::Output, Variability::Continuous, unit, None, get, None, description)
+    }
+
+    /// A continuous Real local (readable by name, not an output).
+    pub const fn local(
+        vr: u32,
+        name: &'static str,
+        unit: Option<&'static str>,
+        get: fn(&T) -> f64,
+        description: &'static str,
+    ) -> Self {
+        Self::real(vr, name, Causality::Local, Variability::Continuous, unit, None, get, None, description)
+    }
+
+    /// A Real parameter, with its range `[min, max]` if it has one (values outside are refused
+    /// by the plumbing).
+    #[allow(clippy::too_many_arguments)]
+    pub const fn parameter(
+        vr: u32,
+        name: &'static str,
+        variability: Variability,
+        unit: Option<&'static str>,
+        range: Option<(f64, f64)>,
+        get: fn(&T) -> f64,
+        set: fn(&mut T, f64) -> SetResult,
+        description: &'static str,
+    ) -> Self {
+        Self::real(vr, name, Causality::Parameter, variability, unit, range, get, Some(set), description)
+    }
+
+    /// A Boolean parameter.
+    pub const fn flag(
+        vr: u32,
+        name: &'static str,
+        variability: Variability,
+        get: fn(&T) -> bool,
+        set: fn(&mut T, bool) -> SetResult,
+        description: &'static str,
+    ) -> Self {
+        Var {
+            vr,
+            name,
+            description,
+            causality: Causality::Parameter,
+            variability,
+            kind: Kind::Boolean { get, set: Some(set) },
+        }
+    }
+
+    /// A discrete Boolean output.
+    pub const fn bool_output(vr: u32, name: &'static str, get: fn(&T) -> bool, description: &'static str) -> Self {
+        Var {
+            vr,
+            name,
+            description,
+            causality: Causality::Output,
+            variability: Variability::Discrete,
+            kind: Kind::Boolean { get, set: None },
+        }
+    }
+
+    /// A discrete Boolean local.
+    pub const fn bool_local(vr: u32, name: &'static str, get: fn(&T) -> bool, description: &'static str) -> Self {
+        Var { causality: Causality::Local, ..Self::bool_output(vr, name, get, description) }
+    }
+
+    /// A discrete Integer local.
+    pub const fn integer_local(vr: u32, name: &'static str, get: fn(&T) -> i32, description: &'static str) -> Self {
+        Var {
+            vr,
+            name,
+            description,
+            causality: Causality::Local,
+            variability: Variability::Discrete,
+            kind: Kind::Integer { min: None, max: None, get, set: None },
+        }
+    }
+
+    /// The same row with variability `discrete` (a Real that changes only at steps).
+    pub const fn discrete(self) -> Self {
+        Var { variability: Variability::Discrete, ..self }
+    }
+}
+
+/// A Rust enum that is an FMI Enumeration, declared with [`enumeration!`](crate::enumeration).
+pub trait FmiEnum: Copy + PartialEq + 'static {
+    /// Name of the `<SimpleType>`.
+    const TYPE_NAME: &'static str;
+    /// Every value, in item order (FMI value = position + 1).
+    const VALUES: &'static [Self];
+    /// The items (name, description), in the same order.
+    const ITEMS: &'static [(&'static str, &'static str)];
+
+    /// The FMI value (1-based item position).
+    fn code(self) -> i32 {
+        Self::VALUES.iter().position(|v| *v == self).map_or(0, |i| i as i32 + 1)
+    }
+
+    /// The value of an FMI code; `Err` names the variable and the allowed values.
+    fn from_code(code: i32, name: &str) -> Result<Self, String> {
+        let n = Self::VALUES.len();
+        if code >= 1 && code as usize <= n {
+            Ok(Self::VALUES[code as usize - 1])
+        } else {
+            Err(format!("{name} must be in 1..={n}, got {code}"))
+        }
+    }
+}
+
+/// The Enumeration parameter `name` of type `E` and its Integer mirror `code_name` (for importers
+/// that ignore Enumeration variables, such as the FMI Library inside libcosim/OSP: "FMI 2.0
+/// Enumeration variable type not supported"): two rows on the same getter and setter.
+///
+/// The mirror's description lists the codes; it is built once per table (tables are built once
+/// per process) and therefore leaked.
+#[allow(clippy::too_many_arguments)]
+pub fn enumeration_rows<T, E: FmiEnum>(
+    vr: u32,
+    code_vr: u32,
+    name: &'static str,
+    code_name: &'static str,
+    variability: Variability,
+    get: fn(&T) -> i32,
+    set: fn(&mut T, i32) -> SetResult,
+    description: &'static str,
+) -> [Var<T>; 2] {
+    let codes: Vec<String> = E::ITEMS.iter().enumerate().map(|(i, (n, _))| format!("{} {n}", i + 1)).collect();
+    let mirror: &'static str = Box::leak(
+        format!("Integer mirror of {name} ({}) for importers without Enumeration support", codes.join(", "))
+            .into_boxed_str(),
+    );
+    [
+        Var {
+            vr,
+            name,
+            description,
+            causality: Causality::Parameter,
+            variability,
+            kind: Kind::Enumeration { type_name: E::TYPE_NAME, items: E::ITEMS, get, set: Some(set) },
+        },
+        Var {
+            vr: code_vr,
+            name: code_name,
+            description: mirror,
+            causality: Causality::Parameter,
+            variability,
+            kind: Kind::Integer { min: Some(1), max: Some(E::ITEMS.len() as i32), get, set: Some(set) },
+        },
+    ]
+}
+
+/// A model whose parameter struct `P` was declared with [`parameters!`](crate::parameters):
+/// the generated variable-table rows read the parameters through `parameters` and change them
+/// through `update_parameters`.
+pub trait Parameterised<P> {
+    /// The parameters.
+    fn parameters(&self) -> &P;
+    /// Applies `f` to the parameters, validates the result, undoes the change if it is invalid
+    /// (returning the error) and otherwise marks everything derived from them as stale.
+    fn update_parameters(&mut self, f: &mut dyn FnMut(&mut P)) -> SetResult;
+}
+
+/// The declared range of one Real parameter (or vector element) of `P`.
+pub struct Range<P> {
+    /// The FMU variable name (`c_wpsiVec[1]`, `Q_c[1,2]`, ...).
+    pub name: &'static str,
+    /// Smallest allowed value.
+    pub min: f64,
+    /// Largest allowed value.
+    pub max: f64,
+    /// Reads the value.
+    pub get: fn(&P) -> f64,
+}
+
+impl<P> Clone for Range<P> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<P> Copy for Range<P> {}
+
+impl<P> Range<P> {
+    /// A placeholder (used while the range table is filled).
+    pub const EMPTY: Range<P> = Range { name: "", min: 0.0, max: 0.0, get: |_| 0.0 };
+}
+
+/// Declares an FMI Enumeration once: the Rust enum, its item names and descriptions (the
+/// descriptions are also the variants' doc comments) and [`FmiEnum`], plus the inherent
+/// `ALL` (every value, in item order) and `name()` (the item name).
+///
+/// ```
+/// fmi2::enumeration! {
+///     /// How to integrate.
+///     #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+///     pub enum Method: "Method" {
+///         Euler = "EULER", "Explicit Euler";
+///         Rk4 = "RK4", "Classical Runge-Kutta";
+///     }
+/// }
+/// use fmi2::FmiEnum;
+/// assert_eq!(Method::Rk4.code(), 2);
+/// assert_eq!(Method::ALL, [Method::Euler, Method::Rk4]);
+/// assert_eq!(Method::Euler.name(), "EULER");
+/// ```
+#[macro_export]
+macro_rules! enumeration {
+    (
+        $(#[$meta:meta])*
+        $vis:vis enum $E:ident : $type_name:literal {
+            $( $(#[$vmeta:meta])* $V:ident = $item:literal, $desc:literal; )+
+        }
+    ) => {
+        $(#[$meta])*
+        $vis enum $E {
+            $( #[doc = $desc] $(#[$vmeta])* $V, )+
+        }
+
+        impl $E {
+            /// Every value, in the order of the FMI Enumeration items (value = index + 1).
+            pub const ALL: [$E; [$(stringify!($V)),+].len()] = [$($E::$V),+];
+
+            /// The FMI item name.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $( $E::$V => $item, )+
+                }
+            }
+        }
+
+        impl $crate::FmiEnum for $E {
+            const TYPE_NAME: &'static str = $type_name;
+            const VALUES: &'static [Self] = &$E::ALL;
+            const ITEMS: &'static [(&'static str, &'static str)] = &[$(($item, $desc)),+];
+        }
+    };
+}
+
+/// Declares a model's parameter struct once. Each field gives its type, default, description
+/// (also its doc comment) and its variable-table rows:
+///
+/// * `real VR "name" [path] (unit, (min, max)) "suffix"`: a fixed Real parameter at value
+///   reference VR (one row per vector element, `path` the element, the row's description the
+///   field's plus `suffix`);
+/// * `flag VR "name" [path] () ""`: a fixed Boolean parameter;
+/// * `enumeration VR "name" [path] (CODE_VR "name_code") ""`: a fixed Enumeration parameter
+///   (the field's type declared with [`enumeration!`](crate::enumeration)) and its Integer
+///   mirror at CODE_VR.
+///
+/// Generated: the struct (with the given attributes, e.g. serde derives: the JSON keys are the
+/// field names), `Default` (the declared defaults), `Params::RANGES` (every Real row's name,
+/// range and getter, in declaration order) and `Params::variables::<M>()` (the rows for a
+/// model `M: Parameterised<Params>`).
+///
+/// ```
+/// use fmi2::{Parameterised, SetResult};
+/// fmi2::parameters! {
+///     /// Gains.
+///     #[derive(Clone, Debug, PartialEq)]
+///     pub struct Gains {
+///         k: f64 = 2.0, "Gain k" => real 300 "k" [k] (None, (0.0, 10.0)) "";
+///         v: [f64; 2] = [1.0, 3.0], "Weights" =>
+///             real 301 "v[1]" [v[0]] (None, (0.0, 5.0)) ", first",
+///             real 302 "v[2]" [v[1]] (None, (0.0, 5.0)) ", second";
+///     }
+/// }
+/// struct M(Gains);
+/// impl Parameterised<Gains> for M {
+///     fn parameters(&self) -> &Gains { &self.0 }
+///     fn update_parameters(&mut self, f: &mut dyn FnMut(&mut Gains)) -> SetResult { f(&mut self.0); Ok(None) }
+/// }
+/// assert_eq!(Gains::RANGES.len(), 3);
+/// assert_eq!(Gains::RANGES[2].name, "v[2]");
+/// let rows = Gains::variables::<M>();
+/// assert_eq!(rows[1].description, "Weights, first");
+/// ```
+#[macro_export]
+macro_rules! parameters {
+    (
+        $(#[$meta:meta])*
+        $vis:vis struct $P:ident {
+            $(
+                $(#[$fmeta:meta])*
+                $field:ident : $ty:ty = $default:expr, $desc:literal =>
+                    $( $kind:ident $vr:literal $vname:literal [$($path:tt)+] ($($arg:tt)*) $suffix:literal ),+ ;
+            )*
+        }
+    ) => {
+        $(#[$meta])*
+        $vis struct $P {
+            $( #[doc = $desc] $(#[$fmeta])* pub $field: $ty, )*
+        }
+
+        impl Default for $P {
+            #[allow(clippy::excessive_precision)]
+            fn default() -> Self {
+                $P { $( $field: $default, )* }
+            }
+        }
+
+        impl $P {
+            /// The declared range of every Real parameter (vector elements one by one), in
+            /// declaration (value reference) order.
+            #[allow(clippy::excessive_precision)]
+            pub const RANGES: [$crate::Range<$P>; 0 $($( + $crate::parameters!(@count $kind) )+)*] = {
+                let mut a = [$crate::Range::<$P>::EMPTY; 0 $($( + $crate::parameters!(@count $kind) )+)*];
+                let mut i = 0;
+                $($( $crate::parameters!(@range $P, a, i, $kind, $vname, [$($path)+], ($($arg)*)); )+)*
+                let _ = i;
+                a
+            };
+
+            /// The variable-table rows of the parameters, for the model `M`.
+            pub fn variables<M: $crate::Parameterised<$P>>() -> Vec<$crate::Var<M>> {
+                let mut rows = Vec::new();
+                $($(
+                    $crate::parameters!(@row M, $P, rows, $kind, $ty, $vr, $vname, [$($path)+], ($($arg)*),
+                        concat!($desc, $suffix));
+                )+)*
+                rows
+            }
+        }
+    };
+
+    (@count real) => { 1 };
+    (@count $other:ident) => { 0 };
+
+    (@range $P:ident, $a:ident, $i:ident, real, $vname:literal, [$($path:tt)+], ($unit:expr, $range:expr)) => {
+        $a[$i] = $crate::Range { name: $vname, min: $range.0, max: $range.1, get: |p: &$P| p.$($path)+ };
+        $i += 1;
+    };
+    (@range $P:ident, $a:ident, $i:ident, $other:ident, $vname:literal, [$($path:tt)+], ($($arg:tt)*)) => {};
+
+    (@row $M:ident, $P:ident, $rows:ident, real, $ty:ty, $vr:literal, $vname:literal, [$($path:tt)+],
+        ($unit:expr, $range:expr), $desc:expr) => {
+        $rows.push($crate::Var::parameter(
+            $vr,
+            $vname,
+            $crate::Variability::Fixed,
+            $unit,
+            Some($range),
+            |m: &$M| <$M as $crate::Parameterised<$P>>::parameters(m).$($path)+,
+            |m: &mut $M, x| m.update_parameters(&mut |p: &mut $P| p.$($path)+ = x),
+            $desc,
+        ));
+    };
+    (@row $M:ident, $P:ident, $rows:ident, flag, $ty:ty, $vr:literal, $vname:literal, [$($path:tt)+], (),
+        $desc:expr) => {
+        $rows.push($crate::Var::flag(
+            $vr,
+            $vname,
+            $crate::Variability::Fixed,
+            |m: &$M| <$M as $crate::Parameterised<$P>>::parameters(m).$($path)+,
+            |m: &mut $M, x| m.update_parameters(&mut |p: &mut $P| p.$($path)+ = x),
+            $desc,
+        ));
+    };
+    (@row $M:ident, $P:ident, $rows:ident, enumeration, $ty:ty, $vr:literal, $vname:literal, [$($path:tt)+],
+        ($code_vr:literal $code_name:literal), $desc:expr) => {
+        $rows.extend($crate::enumeration_rows::<$M, $ty>(
+            $vr,
+            $code_vr,
+            $vname,
+            $code_name,
+            $crate::Variability::Fixed,
+            |m: &$M| $crate::FmiEnum::code(<$M as $crate::Parameterised<$P>>::parameters(m).$($path)+),
+            |m: &mut $M, x| {
+                let e = <$ty as $crate::FmiEnum>::from_code(x, $vname)?;
+                m.update_parameters(&mut |p: &mut $P| p.$($path)+ = e)
+            },
+            $desc,
+        ));
+    };
+}
