@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{799e7b9e-edac-c248-31c7-cf1dc23821af}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{b829ff93-52c6-f6f2-701d-e5d241c5b0dd}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -97,31 +97,31 @@
     <ScalarVariable name="u_vgt" valueReference="201" description="VGT command (0 closed), within [u_vgt_min, u_vgt_max]" causality="output" variability="continuous">
       <Real unit="%"/>
     </ScalarVariable>
-    <ScalarVariable name="lambda_O_ref" valueReference="202" description="lambda_O set-point in use" causality="output" variability="continuous">
+    <ScalarVariable name="lambda_O_ref" valueReference="202" description="lambda_O set-point in use" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="x_egr_ref" valueReference="203" description="x_egr set-point in use" causality="output" variability="continuous">
+    <ScalarVariable name="x_egr_ref" valueReference="203" description="x_egr set-point in use" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="W_c_ref" valueReference="204" description="Prefiltered compressor flow set-point W_c^d (spec section 1 set-point transform)" causality="output" variability="continuous">
+    <ScalarVariable name="W_c_ref" valueReference="204" description="Prefiltered compressor flow set-point W_c^d (spec section 1 set-point transform)" causality="local" variability="continuous">
       <Real unit="kg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="p_im_ref" valueReference="205" description="Prefiltered intake pressure set-point p_im^d (Newton on eta_vol)" causality="output" variability="continuous">
+    <ScalarVariable name="p_im_ref" valueReference="205" description="Prefiltered intake pressure set-point p_im^d (Newton on eta_vol)" causality="local" variability="continuous">
       <Real unit="Pa"/>
     </ScalarVariable>
-    <ScalarVariable name="p_em_ref" valueReference="206" description="Prefiltered exhaust pressure set-point p_em^d (eta_cmt and T_em at the set-point)" causality="output" variability="continuous">
+    <ScalarVariable name="p_em_ref" valueReference="206" description="Prefiltered exhaust pressure set-point p_em^d (eta_cmt and T_em at the set-point)" causality="local" variability="continuous">
       <Real unit="Pa"/>
     </ScalarVariable>
-    <ScalarVariable name="S_1" valueReference="207" description="Relative W_c tracking error (W_c - W_c_ref)/W_c_ref" causality="output" variability="continuous">
+    <ScalarVariable name="S_1" valueReference="207" description="Relative W_c tracking error (W_c - W_c_ref)/W_c_ref" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="S_2" valueReference="208" description="Relative p_em tracking error (p_em - p_em_ref)/p_em_ref" causality="output" variability="continuous">
+    <ScalarVariable name="S_2" valueReference="208" description="Relative p_em tracking error (p_em - p_em_ref)/p_em_ref" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="W_egr_dem" valueReference="209" description="Demanded (actual) EGR flow after reallocation" causality="output" variability="continuous">
+    <ScalarVariable name="W_egr_dem" valueReference="209" description="Demanded (actual) EGR flow after reallocation" causality="local" variability="continuous">
       <Real unit="kg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="W_t_dem" valueReference="210" description="Demanded (actual) turbine flow after reallocation" causality="output" variability="continuous">
+    <ScalarVariable name="W_t_dem" valueReference="210" description="Demanded (actual) turbine flow after reallocation" causality="local" variability="continuous">
       <Real unit="kg/s"/>
     </ScalarVariable>
     <ScalarVariable name="Delta_hat_egr" valueReference="211" description="EGR flow fault estimate (W_act = (1 + Delta) W_nom); 0 for non-adaptive algorithms" causality="output" variability="continuous">
@@ -142,10 +142,10 @@
     <ScalarVariable name="fault_leak" valueReference="216" description="Additive EGR leak detected (leak_hat_egr &gt; leak_threshold for the hold time)" causality="output" variability="discrete">
       <Boolean/>
     </ScalarVariable>
-    <ScalarVariable name="sat_egr" valueReference="217" description="EGR command saturated (demand outside [u_egr_min, u_egr_max])" causality="output" variability="discrete">
+    <ScalarVariable name="sat_egr" valueReference="217" description="EGR command saturated (demand outside [u_egr_min, u_egr_max])" causality="local" variability="discrete">
       <Boolean/>
     </ScalarVariable>
-    <ScalarVariable name="sat_vgt" valueReference="218" description="VGT command saturated" causality="output" variability="discrete">
+    <ScalarVariable name="sat_vgt" valueReference="218" description="VGT command saturated" causality="local" variability="discrete">
       <Boolean/>
     </ScalarVariable>
     <ScalarVariable name="u_delta_max" valueReference="219" description="Smoke limit: the largest fuel that keeps lambda_O &gt;= lambda_min for the oxygen the cylinders receive now (observer of the intake/exhaust oxygen fractions on the measured flows); a master applies min(driver fuel, u_delta_max) to the engine" causality="output" variability="continuous">
@@ -420,45 +420,23 @@
     <Outputs>
       <Unknown index="10"/>
       <Unknown index="11"/>
-      <Unknown index="12"/>
-      <Unknown index="13"/>
-      <Unknown index="14"/>
-      <Unknown index="15"/>
-      <Unknown index="16"/>
-      <Unknown index="17"/>
-      <Unknown index="18"/>
-      <Unknown index="19"/>
-      <Unknown index="20"/>
       <Unknown index="21"/>
       <Unknown index="22"/>
       <Unknown index="23"/>
       <Unknown index="24"/>
       <Unknown index="25"/>
       <Unknown index="26"/>
-      <Unknown index="27"/>
-      <Unknown index="28"/>
       <Unknown index="29"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="10"/>
       <Unknown index="11"/>
-      <Unknown index="12"/>
-      <Unknown index="13"/>
-      <Unknown index="14"/>
-      <Unknown index="15"/>
-      <Unknown index="16"/>
-      <Unknown index="17"/>
-      <Unknown index="18"/>
-      <Unknown index="19"/>
-      <Unknown index="20"/>
       <Unknown index="21"/>
       <Unknown index="22"/>
       <Unknown index="23"/>
       <Unknown index="24"/>
       <Unknown index="25"/>
       <Unknown index="26"/>
-      <Unknown index="27"/>
-      <Unknown index="28"/>
       <Unknown index="29"/>
     </InitialUnknowns>
   </ModelStructure>

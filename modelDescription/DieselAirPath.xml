@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{a8f8ed41-1cee-4712-7dfb-7608db376b7b}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{c217ac94-baca-7cda-de53-304e5ade854f}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DieselAirPath" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -112,7 +112,7 @@
     <ScalarVariable name="omega_t" valueReference="208" description="Turbocharger speed, state 5 (spec D5)" causality="output" variability="continuous">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <ScalarVariable name="n_t" valueReference="209" description="Turbocharger speed n_t = 30 omega_t / pi (spec §2.10)" causality="output" variability="continuous">
+    <ScalarVariable name="n_t" valueReference="209" description="Turbocharger speed n_t = 30 omega_t / pi (spec §2.10)" causality="local" variability="continuous">
       <Real unit="rpm"/>
     </ScalarVariable>
     <ScalarVariable name="u_egr_act" valueReference="210" description="Effective EGR valve position (spec E1, incl. offset/stuck faults)" causality="output" variability="continuous">
@@ -127,13 +127,13 @@
     <ScalarVariable name="W_t" valueReference="213" description="Turbine mass flow incl. flow fault (spec V7)" causality="output" variability="continuous">
       <Real unit="kg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="W_ei" valueReference="214" description="Cylinder gas in-flow (spec C2)" causality="output" variability="continuous">
+    <ScalarVariable name="W_ei" valueReference="214" description="Cylinder gas in-flow (spec C2)" causality="local" variability="continuous">
       <Real unit="kg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="W_eo" valueReference="215" description="Cylinder gas out-flow W_ei + W_f (spec C4)" causality="output" variability="continuous">
+    <ScalarVariable name="W_eo" valueReference="215" description="Cylinder gas out-flow W_ei + W_f (spec C4)" causality="local" variability="continuous">
       <Real unit="kg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="W_f" valueReference="216" description="Fuel mass flow (spec C3)" causality="output" variability="continuous">
+    <ScalarVariable name="W_f" valueReference="216" description="Fuel mass flow (spec C3)" causality="local" variability="continuous">
       <Real unit="kg/s"/>
     </ScalarVariable>
     <ScalarVariable name="lambda_O" valueReference="217" description="Oxygen/fuel ratio (spec C5)" causality="output" variability="continuous">
@@ -148,52 +148,52 @@
     <ScalarVariable name="T_em" valueReference="220" description="Exhaust manifold temperature (spec X1)" causality="output" variability="continuous">
       <Real unit="K"/>
     </ScalarVariable>
-    <ScalarVariable name="T_e" valueReference="221" description="Cylinder-out temperature, &lt;= 1500 K (spec T4)" causality="output" variability="continuous">
+    <ScalarVariable name="T_e" valueReference="221" description="Cylinder-out temperature, &lt;= 1500 K (spec T4)" causality="local" variability="continuous">
       <Real unit="K"/>
     </ScalarVariable>
-    <ScalarVariable name="T_c" valueReference="222" description="Compressor-out temperature (spec K8)" causality="output" variability="continuous">
+    <ScalarVariable name="T_c" valueReference="222" description="Compressor-out temperature (spec K8)" causality="local" variability="continuous">
       <Real unit="K"/>
     </ScalarVariable>
-    <ScalarVariable name="T_1" valueReference="223" description="Cylinder temperature at intake valve closing, memory output (spec T7, §3.1)" causality="output" variability="continuous">
+    <ScalarVariable name="T_1" valueReference="223" description="Cylinder temperature at intake valve closing, memory output (spec T7, §3.1)" causality="local" variability="continuous">
       <Real unit="K"/>
     </ScalarVariable>
-    <ScalarVariable name="x_r" valueReference="224" description="Residual gas fraction, memory output (spec T6, §3.1)" causality="output" variability="continuous">
+    <ScalarVariable name="x_r" valueReference="224" description="Residual gas fraction, memory output (spec T6, §3.1)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="P_c" valueReference="225" description="Compressor power (spec K9)" causality="output" variability="continuous">
+    <ScalarVariable name="P_c" valueReference="225" description="Compressor power (spec K9)" causality="local" variability="continuous">
       <Real unit="W"/>
     </ScalarVariable>
-    <ScalarVariable name="P_tm" valueReference="226" description="Turbine power times mechanical efficiency (spec V8)" causality="output" variability="continuous">
+    <ScalarVariable name="P_tm" valueReference="226" description="Turbine power times mechanical efficiency (spec V8)" causality="local" variability="continuous">
       <Real unit="W"/>
     </ScalarVariable>
-    <ScalarVariable name="eta_c" valueReference="227" description="Compressor efficiency, &gt;= 0.2 (spec K7)" causality="output" variability="continuous">
+    <ScalarVariable name="eta_c" valueReference="227" description="Compressor efficiency, &gt;= 0.2 (spec K7)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="eta_tm" valueReference="228" description="Turbine mechanical efficiency in [0.2, 1] (spec V5)" causality="output" variability="continuous">
+    <ScalarVariable name="eta_tm" valueReference="228" description="Turbine mechanical efficiency in [0.2, 1] (spec V5)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="eta_vol" valueReference="229" description="Volumetric efficiency (spec C1)" causality="output" variability="continuous">
+    <ScalarVariable name="eta_vol" valueReference="229" description="Volumetric efficiency (spec C1)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="BSR" valueReference="230" description="Blade speed ratio in [0, 2 BSR_opt] (spec V3)" causality="output" variability="continuous">
+    <ScalarVariable name="BSR" valueReference="230" description="Blade speed ratio in [0, 2 BSR_opt] (spec V3)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="Pi_c" valueReference="231" description="Compressor pressure ratio, &gt;= 1 (spec K1)" causality="output" variability="continuous">
+    <ScalarVariable name="Pi_c" valueReference="231" description="Compressor pressure ratio, &gt;= 1 (spec K1)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="Pi_t" valueReference="232" description="Turbine pressure ratio, &lt;= 0.9999 (spec V2)" causality="output" variability="continuous">
+    <ScalarVariable name="Pi_t" valueReference="232" description="Turbine pressure ratio, &lt;= 0.9999 (spec V2)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="n_e_sat" valueReference="233" description="Engine speed after the input saturation [500, 2000] (spec §4 row 1)" causality="output" variability="continuous">
+    <ScalarVariable name="n_e_sat" valueReference="233" description="Engine speed after the input saturation [500, 2000] (spec §4 row 1)" causality="local" variability="continuous">
       <Real unit="rpm"/>
     </ScalarVariable>
-    <ScalarVariable name="u_delta_sat" valueReference="234" description="Injected fuel after the input saturation [1, 250] (spec §4 row 2)" causality="output" variability="continuous">
+    <ScalarVariable name="u_delta_sat" valueReference="234" description="Injected fuel after the input saturation [1, 250] (spec §4 row 2)" causality="local" variability="continuous">
       <Real unit="mg/cycle"/>
     </ScalarVariable>
-    <ScalarVariable name="u_egr_sat" valueReference="235" description="EGR command after the input saturation [0, 100] (spec §4 row 3)" causality="output" variability="continuous">
+    <ScalarVariable name="u_egr_sat" valueReference="235" description="EGR command after the input saturation [0, 100] (spec §4 row 3)" causality="local" variability="continuous">
       <Real unit="%"/>
     </ScalarVariable>
-    <ScalarVariable name="u_vgt_sat" valueReference="236" description="VGT command after the input saturation [20, 100] (spec §4 row 4)" causality="output" variability="continuous">
+    <ScalarVariable name="u_vgt_sat" valueReference="236" description="VGT command after the input saturation [20, 100] (spec §4 row 4)" causality="local" variability="continuous">
       <Real unit="%"/>
     </ScalarVariable>
     <ScalarVariable name="c_pa" valueReference="300" description="Specific heat of air at constant pressure, c_pa [J/(kg K)]" causality="parameter" variability="fixed">
@@ -568,34 +568,14 @@
       <Unknown index="11"/>
       <Unknown index="12"/>
       <Unknown index="13"/>
-      <Unknown index="14"/>
       <Unknown index="15"/>
       <Unknown index="16"/>
       <Unknown index="17"/>
       <Unknown index="18"/>
-      <Unknown index="19"/>
-      <Unknown index="20"/>
-      <Unknown index="21"/>
       <Unknown index="22"/>
       <Unknown index="23"/>
       <Unknown index="24"/>
       <Unknown index="25"/>
-      <Unknown index="26"/>
-      <Unknown index="27"/>
-      <Unknown index="28"/>
-      <Unknown index="29"/>
-      <Unknown index="30"/>
-      <Unknown index="31"/>
-      <Unknown index="32"/>
-      <Unknown index="33"/>
-      <Unknown index="34"/>
-      <Unknown index="35"/>
-      <Unknown index="36"/>
-      <Unknown index="37"/>
-      <Unknown index="38"/>
-      <Unknown index="39"/>
-      <Unknown index="40"/>
-      <Unknown index="41"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="5"/>
@@ -607,34 +587,14 @@
       <Unknown index="11"/>
       <Unknown index="12"/>
       <Unknown index="13"/>
-      <Unknown index="14"/>
       <Unknown index="15"/>
       <Unknown index="16"/>
       <Unknown index="17"/>
       <Unknown index="18"/>
-      <Unknown index="19"/>
-      <Unknown index="20"/>
-      <Unknown index="21"/>
       <Unknown index="22"/>
       <Unknown index="23"/>
       <Unknown index="24"/>
       <Unknown index="25"/>
-      <Unknown index="26"/>
-      <Unknown index="27"/>
-      <Unknown index="28"/>
-      <Unknown index="29"/>
-      <Unknown index="30"/>
-      <Unknown index="31"/>
-      <Unknown index="32"/>
-      <Unknown index="33"/>
-      <Unknown index="34"/>
-      <Unknown index="35"/>
-      <Unknown index="36"/>
-      <Unknown index="37"/>
-      <Unknown index="38"/>
-      <Unknown index="39"/>
-      <Unknown index="40"/>
-      <Unknown index="41"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -56,6 +56,7 @@ SCENARIOS = {
 ALGORITHMS = ["STA", "VGSTA", "CESTA", "CESTA_L2", "ISM", "ISM_ADAPTIVE", "PI"]
 
 PLANT_TO_CTRL = ["p_im", "p_em", "W_c", "omega_t", "T_em"]
+# the controller signals logged (outputs and, read by name, the set-point and demand locals)
 CTRL_OUT = ["u_egr", "u_vgt", "lambda_O_ref", "x_egr_ref", "W_c_ref", "p_em_ref", "S_1", "S_2", "W_egr_dem",
             "W_t_dem", "Delta_hat_egr", "Delta_hat_vgt", "leak_hat_egr"]
 CTRL_FLAGS = ["fault_egr", "fault_vgt", "fault_leak", "sat_egr", "sat_vgt"]

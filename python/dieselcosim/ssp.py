@@ -16,7 +16,7 @@ import pathlib
 import zipfile
 from xml.sax.saxutils import quoteattr
 
-from .cosim import ALGORITHMS, CTRL_OUT, PLANT_TO_CTRL, SCENARIOS
+from .cosim import ALGORITHMS, PLANT_TO_CTRL, SCENARIOS
 from .fmu import FMU_DIR
 
 NS = ('xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
@@ -28,7 +28,9 @@ NS = ('xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
 PLANT_IN = ["u_egr", "u_vgt"]
 PLANT_OUT = PLANT_TO_CTRL
 CTRL_IN = list(PLANT_TO_CTRL)
-CTRL_OUTS = ["u_egr", "u_vgt"] + [x for x in CTRL_OUT if x not in ("u_egr", "u_vgt")]
+# SSP connectors of kind "output" are FMU outputs: the controller's Real outputs (the set-point
+# and demand signals it logs are locals of the FMU, readable by name but not connectors).
+CTRL_OUTS = ["u_egr", "u_vgt", "Delta_hat_egr", "Delta_hat_vgt", "leak_hat_egr", "u_delta_max"]
 
 
 def _value(v):

@@ -21,11 +21,18 @@ def test_interface_contract(ctrl_fmu):
     v = {x.name: x for x in md.modelVariables}
     for n in ["n_e", "u_delta", "p_im", "p_em", "W_c", "omega_t", "T_em", "lambda_O_ref_in", "x_egr_ref_in"]:
         assert v[n].causality == "input", n
-    for n in ["u_egr", "u_vgt", "lambda_O_ref", "x_egr_ref", "W_c_ref", "p_em_ref", "S_1", "S_2", "W_egr_dem",
-              "W_t_dem", "Delta_hat_egr", "Delta_hat_vgt", "leak_hat_egr"]:
+    outputs = ["u_egr", "u_vgt", "u_delta_max", "Delta_hat_egr", "Delta_hat_vgt", "leak_hat_egr"]
+    for n in outputs:
         assert v[n].causality == "output" and v[n].type == "Real", n
-    for n in ["fault_egr", "fault_vgt", "fault_leak", "sat_egr", "sat_vgt"]:
+    for n in ["fault_egr", "fault_vgt", "fault_leak"]:
         assert v[n].causality == "output" and v[n].type == "Boolean", n
+    # at most 17 outputs (fmpy --show-plot); the set-point, demand and saturation signals are locals
+    assert sorted(x.name for x in md.modelVariables if x.causality == "output") == sorted(
+        outputs + ["fault_egr", "fault_vgt", "fault_leak"])
+    for n in ["lambda_O_ref", "x_egr_ref", "W_c_ref", "p_im_ref", "p_em_ref", "S_1", "S_2", "W_egr_dem", "W_t_dem"]:
+        assert v[n].causality == "local" and v[n].type == "Real", n
+    for n in ["sat_egr", "sat_vgt"]:
+        assert v[n].causality == "local" and v[n].type == "Boolean", n
     assert v["algorithm"].type == "Enumeration"
     assert [i.name for i in v["algorithm"].declaredType.items] == ALGORITHMS
     assert v["sample_period"].start == "0.01"

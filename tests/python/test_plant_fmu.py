@@ -51,12 +51,17 @@ def test_interface_contract(plant_fmu):
     v = {x.name: x for x in md.modelVariables}
     for n, unit in [("n_e", "rpm"), ("u_delta", "mg/cycle"), ("u_egr", "%"), ("u_vgt", "%")]:
         assert v[n].causality == "input" and v[n].unit == unit
-    for n, unit in [("p_im", "Pa"), ("p_em", "Pa"), ("X_Oim", None), ("X_Oem", None), ("omega_t", "rad/s"),
-                    ("n_t", "rpm"), ("u_egr_act", "%"), ("u_vgt_act", "%"), ("W_c", "kg/s"), ("W_egr", "kg/s"),
-                    ("W_t", "kg/s"), ("W_ei", "kg/s"), ("W_f", "kg/s"), ("lambda_O", None), ("x_egr", None),
-                    ("M_e", "N.m"), ("T_em", "K"), ("T_e", "K"), ("p_im_true", "Pa")]:
+    outputs = [("p_im", "Pa"), ("p_em", "Pa"), ("W_c", "kg/s"), ("p_im_true", "Pa"), ("p_em_true", "Pa"),
+               ("W_c_true", "kg/s"), ("X_Oim", None), ("X_Oem", None), ("omega_t", "rad/s"), ("u_egr_act", "%"),
+               ("u_vgt_act", "%"), ("W_egr", "kg/s"), ("W_t", "kg/s"), ("lambda_O", None), ("x_egr", None),
+               ("M_e", "N.m"), ("T_em", "K")]
+    for n, unit in outputs:
         assert v[n].causality == "output", n
         assert v[n].unit == unit, n
+    # at most 17 outputs (fmpy --show-plot); the other algebraic signals are locals
+    assert [x.name for x in md.modelVariables if x.causality == "output"] == [n for n, _ in outputs]
+    for n, unit in [("n_t", "rpm"), ("W_ei", "kg/s"), ("W_f", "kg/s"), ("T_e", "K"), ("n_e_sat", "rpm")]:
+        assert v[n].causality == "local" and v[n].unit == unit, n
     for n in ["egr_actuator_dynamics", "vgt_actuator_dynamics", "init_steady_state"]:
         assert v[n].type == "Boolean" and v[n].start == "true"
     assert v["h_max"].start == "0.001"

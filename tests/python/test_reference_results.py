@@ -146,14 +146,17 @@ def test_fmpy_simulate_show_plot_writes_the_figure(name, tmp_path):
         assert f'"{v}' in html, v
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "fmpy 0.3.32 plots the first 19 outputs in 19 rows with vertical_spacing=0.06, which plotly "
-    "(>= 5, as fmpy's 'plot' extra requires) refuses for more than 17 rows; both FMUs have more "
-    "outputs (37 and 19). Passes once the FMUs have at most 17 outputs or fmpy is fixed."))
 @pytest.mark.parametrize("name", GENERIC_FMUS)
 def test_fmpy_simulate_show_plot_without_options(name, tmp_path):
+    """fmpy plots every output in its own row (at most 19) and plotly refuses more than 17 rows:
+    each FMU has at most 17 outputs, all of them in the figure of the default run."""
+    from fmpy import read_model_description
+    outputs = [v.name for v in read_model_description(str(fmu_path(name))).modelVariables if v.causality == "output"]
+    assert 0 < len(outputs) <= 17, outputs
     r, html = fmpy_show_plot(name, tmp_path)
     assert r.returncode == 0 and html, r.stderr[-800:]
+    for v in outputs:
+        assert f'"{v}' in html, v
 
 
 @pytest.mark.parametrize("name", GENERIC_FMUS)

@@ -1,7 +1,9 @@
 //! The FMI binding of the plant: [`DieselAirPath`], its variable table (declared once: value
 //! references, names, units, descriptions, getters and setters) and `impl fmi2::Slave`.
 //!
-//! Value-reference ranges: 1xx inputs, 2xx outputs, 3xx model parameters (the 69 of
+//! Value-reference ranges: 1xx inputs, 2xx outputs (the 17 signals a master couples or
+//! evaluates: fmpy's `--show-plot` plots at most 17; the other algebraic signals of 2xx are
+//! locals, readable and recordable by name), 3xx model parameters (the 69 of
 //! `wahlstrom_eriksson_params.json`, vectors expanded element by element), 4xx fault
 //! parameters, 5xx options, 6xx internal signals (locals).
 
@@ -165,7 +167,7 @@ macro_rules! flag {
     };
 }
 
-/// The variable table of DieselAirPath.fmu.
+/// Inputs, outputs and the 2xx locals.
 static SIGNALS: &[Var<DieselAirPath>] = &[
     Var::input(
         100,
@@ -230,7 +232,7 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
     Var::output(206, "X_Oim", None, |m| m.out.X_Oim, "O2 mass fraction in the intake manifold, state 3 (spec D3)"),
     Var::output(207, "X_Oem", None, |m| m.out.X_Oem, "O2 mass fraction in the exhaust manifold, state 4 (spec D4)"),
     Var::output(208, "omega_t", Some("rad/s"), |m| m.out.omega_t, "Turbocharger speed, state 5 (spec D5)"),
-    Var::output(209, "n_t", Some("rpm"), |m| m.out.n_t, "Turbocharger speed n_t = 30 omega_t / pi (spec §2.10)"),
+    Var::local(209, "n_t", Some("rpm"), |m| m.out.n_t, "Turbocharger speed n_t = 30 omega_t / pi (spec §2.10)"),
     Var::output(
         210,
         "u_egr_act",
@@ -247,53 +249,53 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
     ),
     Var::output(212, "W_egr", Some("kg/s"), |m| m.out.W_egr, "EGR mass flow incl. flow fault and leak (spec E5)"),
     Var::output(213, "W_t", Some("kg/s"), |m| m.out.W_t, "Turbine mass flow incl. flow fault (spec V7)"),
-    Var::output(214, "W_ei", Some("kg/s"), |m| m.out.W_ei, "Cylinder gas in-flow (spec C2)"),
-    Var::output(215, "W_eo", Some("kg/s"), |m| m.out.W_eo, "Cylinder gas out-flow W_ei + W_f (spec C4)"),
-    Var::output(216, "W_f", Some("kg/s"), |m| m.out.W_f, "Fuel mass flow (spec C3)"),
+    Var::local(214, "W_ei", Some("kg/s"), |m| m.out.W_ei, "Cylinder gas in-flow (spec C2)"),
+    Var::local(215, "W_eo", Some("kg/s"), |m| m.out.W_eo, "Cylinder gas out-flow W_ei + W_f (spec C4)"),
+    Var::local(216, "W_f", Some("kg/s"), |m| m.out.W_f, "Fuel mass flow (spec C3)"),
     Var::output(217, "lambda_O", None, |m| m.out.lambda_O, "Oxygen/fuel ratio (spec C5)"),
     Var::output(218, "x_egr", None, |m| m.out.x_egr, "EGR fraction W_egr/(W_c + W_egr), <= 0.9 (spec §2.10)"),
     Var::output(219, "M_e", Some("N.m"), |m| m.out.M_e, "Engine torque (spec Q4)"),
     Var::output(220, "T_em", Some("K"), |m| m.out.T_em, "Exhaust manifold temperature (spec X1)"),
-    Var::output(221, "T_e", Some("K"), |m| m.out.T_e, "Cylinder-out temperature, <= 1500 K (spec T4)"),
-    Var::output(222, "T_c", Some("K"), |m| m.out.T_c, "Compressor-out temperature (spec K8)"),
-    Var::output(
+    Var::local(221, "T_e", Some("K"), |m| m.out.T_e, "Cylinder-out temperature, <= 1500 K (spec T4)"),
+    Var::local(222, "T_c", Some("K"), |m| m.out.T_c, "Compressor-out temperature (spec K8)"),
+    Var::local(
         223,
         "T_1",
         Some("K"),
         |m| m.out.T_1,
         "Cylinder temperature at intake valve closing, memory output (spec T7, §3.1)",
     ),
-    Var::output(224, "x_r", None, |m| m.out.x_r, "Residual gas fraction, memory output (spec T6, §3.1)"),
-    Var::output(225, "P_c", Some("W"), |m| m.out.P_c, "Compressor power (spec K9)"),
-    Var::output(226, "P_tm", Some("W"), |m| m.out.P_tm, "Turbine power times mechanical efficiency (spec V8)"),
-    Var::output(227, "eta_c", None, |m| m.out.eta_c, "Compressor efficiency, >= 0.2 (spec K7)"),
-    Var::output(228, "eta_tm", None, |m| m.out.eta_tm, "Turbine mechanical efficiency in [0.2, 1] (spec V5)"),
-    Var::output(229, "eta_vol", None, |m| m.out.eta_vol, "Volumetric efficiency (spec C1)"),
-    Var::output(230, "BSR", None, |m| m.out.BSR, "Blade speed ratio in [0, 2 BSR_opt] (spec V3)"),
-    Var::output(231, "Pi_c", None, |m| m.out.Pi_c, "Compressor pressure ratio, >= 1 (spec K1)"),
-    Var::output(232, "Pi_t", None, |m| m.out.Pi_t, "Turbine pressure ratio, <= 0.9999 (spec V2)"),
-    Var::output(
+    Var::local(224, "x_r", None, |m| m.out.x_r, "Residual gas fraction, memory output (spec T6, §3.1)"),
+    Var::local(225, "P_c", Some("W"), |m| m.out.P_c, "Compressor power (spec K9)"),
+    Var::local(226, "P_tm", Some("W"), |m| m.out.P_tm, "Turbine power times mechanical efficiency (spec V8)"),
+    Var::local(227, "eta_c", None, |m| m.out.eta_c, "Compressor efficiency, >= 0.2 (spec K7)"),
+    Var::local(228, "eta_tm", None, |m| m.out.eta_tm, "Turbine mechanical efficiency in [0.2, 1] (spec V5)"),
+    Var::local(229, "eta_vol", None, |m| m.out.eta_vol, "Volumetric efficiency (spec C1)"),
+    Var::local(230, "BSR", None, |m| m.out.BSR, "Blade speed ratio in [0, 2 BSR_opt] (spec V3)"),
+    Var::local(231, "Pi_c", None, |m| m.out.Pi_c, "Compressor pressure ratio, >= 1 (spec K1)"),
+    Var::local(232, "Pi_t", None, |m| m.out.Pi_t, "Turbine pressure ratio, <= 0.9999 (spec V2)"),
+    Var::local(
         233,
         "n_e_sat",
         Some("rpm"),
         |m| m.out.n_e,
         "Engine speed after the input saturation [500, 2000] (spec §4 row 1)",
     ),
-    Var::output(
+    Var::local(
         234,
         "u_delta_sat",
         Some("mg/cycle"),
         |m| m.out.u_delta,
         "Injected fuel after the input saturation [1, 250] (spec §4 row 2)",
     ),
-    Var::output(
+    Var::local(
         235,
         "u_egr_sat",
         Some("%"),
         |m| m.out.u_egr,
         "EGR command after the input saturation [0, 100] (spec §4 row 3)",
     ),
-    Var::output(
+    Var::local(
         236,
         "u_vgt_sat",
         Some("%"),
@@ -608,6 +610,9 @@ mod tests {
         fmi2::variables::check_table(&VARIABLES).unwrap();
         let params = VARIABLES.iter().filter(|v| (300..400).contains(&v.vr)).count();
         assert_eq!(params, 84, "69 parameters, vectors expanded");
+        // fmpy plots every output in its own row and plotly refuses more than 17 rows
+        let outputs = VARIABLES.iter().filter(|v| v.causality == fmi2::Causality::Output).count();
+        assert_eq!(outputs, 17);
         let json: serde_json::Value =
             serde_json::from_str(include_str!("../data/wahlstrom_eriksson_params.json")).unwrap();
         for key in json["parameters"].as_object().unwrap().keys() {

@@ -1,7 +1,9 @@
 //! The FMI binding of the controller: [`AirPathFTC`], its variable table (declared once: value
 //! references, names, units, descriptions, getters and setters) and `impl fmi2::Slave`.
 //!
-//! Value-reference ranges: 1xx inputs, 2xx outputs, 3xx parameters, 6xx locals.
+//! Value-reference ranges: 1xx inputs, 2xx outputs (at most 17, so that `fmpy simulate
+//! --show-plot` can plot them; the set-point, demand and saturation signals that were outputs
+//! are locals with their old value references), 3xx parameters, 6xx locals.
 //!
 //! **Sampling.** The FMU samples on its own clock t_k = t0 + k·Ts (k counted as an integer, so
 //! there is no drift): `fmi2DoStep(t, h)` processes every t_k with t ≤ t_k < t + h (tolerance
@@ -152,7 +154,7 @@ impl AirPathFTC {
     }
 }
 
-/// Inputs and outputs (value references 1xx, 2xx).
+/// Inputs, outputs and the 2xx locals.
 static SIGNALS: &[Var<AirPathFTC>] = &[
     Var::input(
         100,
@@ -243,33 +245,33 @@ static SIGNALS: &[Var<AirPathFTC>] = &[
         "EGR valve command (0 closed), within [u_egr_min, u_egr_max]",
     ),
     Var::output(201, "u_vgt", Some("%"), |m| m.out().u_vgt, "VGT command (0 closed), within [u_vgt_min, u_vgt_max]"),
-    Var::output(202, "lambda_O_ref", None, |m| m.out().lambda_O_ref, "lambda_O set-point in use"),
-    Var::output(203, "x_egr_ref", None, |m| m.out().x_egr_ref, "x_egr set-point in use"),
-    Var::output(
+    Var::local(202, "lambda_O_ref", None, |m| m.out().lambda_O_ref, "lambda_O set-point in use"),
+    Var::local(203, "x_egr_ref", None, |m| m.out().x_egr_ref, "x_egr set-point in use"),
+    Var::local(
         204,
         "W_c_ref",
         Some("kg/s"),
         |m| m.out().W_c_ref,
         "Prefiltered compressor flow set-point W_c^d (spec section 1 set-point transform)",
     ),
-    Var::output(
+    Var::local(
         205,
         "p_im_ref",
         Some("Pa"),
         |m| m.out().p_im_ref,
         "Prefiltered intake pressure set-point p_im^d (Newton on eta_vol)",
     ),
-    Var::output(
+    Var::local(
         206,
         "p_em_ref",
         Some("Pa"),
         |m| m.out().p_em_ref,
         "Prefiltered exhaust pressure set-point p_em^d (eta_cmt and T_em at the set-point)",
     ),
-    Var::output(207, "S_1", None, |m| m.out().S_1, "Relative W_c tracking error (W_c - W_c_ref)/W_c_ref"),
-    Var::output(208, "S_2", None, |m| m.out().S_2, "Relative p_em tracking error (p_em - p_em_ref)/p_em_ref"),
-    Var::output(209, "W_egr_dem", Some("kg/s"), |m| m.out().W_egr_dem, "Demanded (actual) EGR flow after reallocation"),
-    Var::output(210, "W_t_dem", Some("kg/s"), |m| m.out().W_t_dem, "Demanded (actual) turbine flow after reallocation"),
+    Var::local(207, "S_1", None, |m| m.out().S_1, "Relative W_c tracking error (W_c - W_c_ref)/W_c_ref"),
+    Var::local(208, "S_2", None, |m| m.out().S_2, "Relative p_em tracking error (p_em - p_em_ref)/p_em_ref"),
+    Var::local(209, "W_egr_dem", Some("kg/s"), |m| m.out().W_egr_dem, "Demanded (actual) EGR flow after reallocation"),
+    Var::local(210, "W_t_dem", Some("kg/s"), |m| m.out().W_t_dem, "Demanded (actual) turbine flow after reallocation"),
     Var::output(
         211,
         "Delta_hat_egr",
@@ -304,13 +306,13 @@ static SIGNALS: &[Var<AirPathFTC>] = &[
         |m| m.out().fault_leak,
         "Additive EGR leak detected (leak_hat_egr > leak_threshold for the hold time)",
     ),
-    Var::bool_output(
+    Var::bool_local(
         217,
         "sat_egr",
         |m| m.out().sat_egr,
         "EGR command saturated (demand outside [u_egr_min, u_egr_max])",
     ),
-    Var::bool_output(218, "sat_vgt", |m| m.out().sat_vgt, "VGT command saturated"),
+    Var::bool_local(218, "sat_vgt", |m| m.out().sat_vgt, "VGT command saturated"),
     Var::output(
         219,
         "u_delta_max",
@@ -555,14 +557,19 @@ mod tests {
             assert!(VARIABLES.iter().any(|v| v.name == name), "{name} missing");
         }
         for v in VARIABLES.iter() {
-            let range = match v.causality {
-                Causality::Input => 100..200,
-                Causality::Output => 200..300,
-                Causality::Parameter => 300..400,
-                _ => 600..700,
+            let ok = match v.causality {
+                Causality::Input => (100..200).contains(&v.vr),
+                Causality::Output => (200..300).contains(&v.vr),
+                Causality::Parameter => (300..400).contains(&v.vr),
+                // the signals that were outputs before issue 13 kept their value references
+                _ => (200..300).contains(&v.vr) || (600..700).contains(&v.vr),
             };
-            assert!(range.contains(&v.vr), "{} has VR {}", v.name, v.vr);
+            assert!(ok, "{} has VR {}", v.name, v.vr);
         }
+        // fmpy plots every output in its own row and plotly refuses more than 17 rows; 8 of the
+        // 17 are reserved for the diagnosis outputs
+        let outputs = VARIABLES.iter().filter(|v| v.causality == Causality::Output).count();
+        assert_eq!(outputs, 9);
     }
 
     /// Sampling on the FMU's own clock: doStep(t, h) processes t ≤ t_k < t + h.

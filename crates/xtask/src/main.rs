@@ -74,7 +74,7 @@ const FMUS: &[Fmu] = &[
                 e,
                 &[
                     ("actuator commands [%]", &["u_egr", "u_vgt"]),
-                    ("compressor flow, measured and set-point [kg/s]", &["W_c", "W_c_ref"]),
+                    ("compressor flow, measured [kg/s]", &["W_c"]),
                     ("EGR fault estimate (+0.10 injected at 4 s) [-]", &["Delta_hat_egr", "Delta_hat_vgt"]),
                     ("EGR fault flag", &["fault_egr"]),
                 ],

@@ -10,7 +10,7 @@
 //!   controller's inputs as it received them and its outputs, with an EGR flow fault of +10 % at
 //!   t = 4 s and a fuel step 120 → 160 mg/cycle at t = 10 s.
 
-use fmi2::{Instance, Kind, Logger, Slave};
+use fmi2::{Causality, Instance, Kind, Logger, Slave};
 
 /// A time series: column names (the first is `time`) and rows.
 pub struct Series {
@@ -127,23 +127,10 @@ pub struct Experiment {
 }
 
 pub const PLANT_INPUTS: [&str; 4] = ["n_e", "u_delta", "u_egr", "u_vgt"];
-pub const PLANT_OUTPUTS: [&str; 15] = [
-    "p_im",
-    "p_em",
-    "W_c",
-    "omega_t",
-    "n_t",
-    "X_Oim",
-    "X_Oem",
-    "u_egr_act",
-    "u_vgt_act",
-    "W_egr",
-    "W_t",
-    "lambda_O",
-    "x_egr",
-    "M_e",
-    "T_em",
-];
+/// The outputs of an FMU, in table order: the columns of its reference results.
+pub fn outputs<T: Slave>() -> Vec<&'static str> {
+    T::variables().iter().filter(|v| v.causality == Causality::Output).map(|v| v.name).collect()
+}
 const H: f64 = 0.01;
 
 /// The plant's published VGT step test (case 1 of the authors' `runSimEngine.m`).
@@ -162,13 +149,14 @@ pub fn plant_vgt_step() -> Result<Experiment, String> {
     sim.set(&inputs(0))?;
     sim.enter_init()?;
     sim.exit_init()?;
-    let mut reference = Series::new(&PLANT_OUTPUTS);
-    reference.rows.push([vec![0.0], sim.get(&PLANT_OUTPUTS)?].concat());
+    let plant_outputs = outputs::<DieselAirPath>();
+    let mut reference = Series::new(&plant_outputs);
+    reference.rows.push([vec![0.0], sim.get(&plant_outputs)?].concat());
     for k in 0..n {
         let t = k as f64 * H;
         sim.set(&inputs(k))?;
         sim.step(t, H)?;
-        reference.rows.push([vec![(k + 1) as f64 * H], sim.get(&PLANT_OUTPUTS)?].concat());
+        reference.rows.push([vec![(k + 1) as f64 * H], sim.get(&plant_outputs)?].concat());
     }
     Ok(Experiment {
         name: "VGT step",
@@ -181,21 +169,6 @@ pub fn plant_vgt_step() -> Result<Experiment, String> {
 }
 
 pub const CTRL_INPUTS: [&str; 7] = ["n_e", "u_delta", "p_im", "p_em", "W_c", "omega_t", "T_em"];
-pub const CTRL_OUTPUTS: [&str; 13] = [
-    "u_egr",
-    "u_vgt",
-    "lambda_O_ref",
-    "x_egr_ref",
-    "W_c_ref",
-    "p_em_ref",
-    "Delta_hat_egr",
-    "Delta_hat_vgt",
-    "leak_hat_egr",
-    "fault_egr",
-    "fault_vgt",
-    "fault_leak",
-    "sat_vgt",
-];
 const PLANT_TO_CTRL: [&str; 5] = ["p_im", "p_em", "W_c", "omega_t", "T_em"];
 
 /// The controller (default algorithm) in closed loop with the plant, controller first.
@@ -230,15 +203,19 @@ pub fn controller_closed_loop() -> Result<Experiment, String> {
     ctrl.set(&named(ctrl_inputs(0, &y)))?;
     ctrl.exit_init()?;
     let mut stimuli = Series::new(&CTRL_INPUTS);
-    let mut reference = Series::new(&CTRL_OUTPUTS);
-    reference.rows.push([vec![0.0], ctrl.get(&CTRL_OUTPUTS)?].concat());
+    let ctrl_outputs = outputs::<AirPathFTC>();
+    if ctrl_outputs[..2] != ["u_egr", "u_vgt"] {
+        return Err(format!("the controller's first outputs are {:?}, not the commands", &ctrl_outputs[..2]));
+    }
+    let mut reference = Series::new(&ctrl_outputs);
+    reference.rows.push([vec![0.0], ctrl.get(&ctrl_outputs)?].concat());
     for k in 0..n {
         let t = k as f64 * H;
         let x = ctrl_inputs(k, &y);
         stimuli.rows.push([vec![t], x.to_vec()].concat());
         ctrl.set(&named(x))?;
         ctrl.step(t, H)?;
-        let out = ctrl.get(&CTRL_OUTPUTS)?;
+        let out = ctrl.get(&ctrl_outputs)?;
         let (ne, ud) = drive(k);
         plant.set(&[("n_e", ne), ("u_delta", ud), ("u_egr", out[0]), ("u_vgt", out[1])])?;
         plant.step(t, H)?;
