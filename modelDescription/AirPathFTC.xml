@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{b829ff93-52c6-f6f2-701d-e5d241c5b0dd}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{dd71e14e-7b76-e80c-6206-cd1b639443ab}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -10,16 +10,20 @@
     </Unit>
     <Unit name="K">
       <BaseUnit K="1"/>
+      <DisplayUnit name="degC" factor="1" offset="-273.15"/>
     </Unit>
     <Unit name="Pa">
       <BaseUnit kg="1" m="-1" s="-2"/>
+      <DisplayUnit name="bar" factor="1e-5" offset="0"/>
     </Unit>
     <Unit name="kg/s">
       <BaseUnit kg="1" s="-1"/>
+      <DisplayUnit name="g/s" factor="1000" offset="0"/>
     </Unit>
     <Unit name="mg/cycle"/>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="rpm" factor="9.549296585513721" offset="0"/>
     </Unit>
     <Unit name="rpm">
       <BaseUnit s="-1" rad="1" factor="0.10471975511965977"/>
@@ -65,31 +69,31 @@
   <DefaultExperiment startTime="0" stopTime="10" stepSize="0.01"/>
   <ModelVariables>
     <ScalarVariable name="n_e" valueReference="100" description="Engine speed (exogenous); clamped to [500, 2000] rpm inside" causality="input" variability="continuous">
-      <Real unit="rpm" start="1500"/>
+      <Real unit="rpm" min="0" max="10000" start="1500"/>
     </ScalarVariable>
     <ScalarVariable name="u_delta" valueReference="101" description="Injected fuel per cycle and cylinder (exogenous); clamped to [1, 250] inside" causality="input" variability="continuous">
-      <Real unit="mg/cycle" start="120"/>
+      <Real unit="mg/cycle" min="0" max="1000" start="120"/>
     </ScalarVariable>
     <ScalarVariable name="p_im" valueReference="102" description="Measured intake manifold pressure (clamped &gt;= 1.005 p_amb inside, spec section 8.10)" causality="input" variability="continuous">
-      <Real unit="Pa" start="160000"/>
+      <Real unit="Pa" displayUnit="bar" min="1" max="5000000" start="209268.89"/>
     </ScalarVariable>
     <ScalarVariable name="p_em" valueReference="103" description="Measured exhaust manifold pressure (clamped &gt;= 1.001 p_amb inside)" causality="input" variability="continuous">
-      <Real unit="Pa" start="190000"/>
+      <Real unit="Pa" displayUnit="bar" min="1" max="5000000" start="259239.75"/>
     </ScalarVariable>
     <ScalarVariable name="W_c" valueReference="104" description="Measured compressor mass flow" causality="input" variability="continuous">
-      <Real unit="kg/s" start="0.25"/>
+      <Real unit="kg/s" displayUnit="g/s" min="0" max="10" start="0.25716058"/>
     </ScalarVariable>
     <ScalarVariable name="omega_t" valueReference="105" description="Turbocharger speed (for the eta_tm gain scheduling)" causality="input" variability="continuous">
-      <Real unit="rad/s" start="8000"/>
+      <Real unit="rad/s" displayUnit="rpm" min="0" max="50000" start="7818.8898"/>
     </ScalarVariable>
     <ScalarVariable name="T_em" valueReference="106" description="Exhaust manifold temperature (for k2, b and the inversions)" causality="input" variability="continuous">
-      <Real unit="K" start="750"/>
+      <Real unit="K" displayUnit="degC" min="1" max="3000" start="701.56974"/>
     </ScalarVariable>
     <ScalarVariable name="lambda_O_ref_in" valueReference="107" description="Oxygen/fuel ratio set-point, used when setpoint_source = INPUTS (clamped to [1, 20])" causality="input" variability="continuous">
-      <Real start="2"/>
+      <Real min="0" max="100" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="x_egr_ref_in" valueReference="108" description="EGR fraction set-point, used when setpoint_source = INPUTS (clamped to [0, 0.6])" causality="input" variability="continuous">
-      <Real start="0.25"/>
+      <Real min="0" max="0.99" start="0.25"/>
     </ScalarVariable>
     <ScalarVariable name="u_egr" valueReference="200" description="EGR valve command (0 closed), within [u_egr_min, u_egr_max]" causality="output" variability="continuous">
       <Real unit="%"/>
@@ -104,13 +108,13 @@
       <Real/>
     </ScalarVariable>
     <ScalarVariable name="W_c_ref" valueReference="204" description="Prefiltered compressor flow set-point W_c^d (spec section 1 set-point transform)" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="p_im_ref" valueReference="205" description="Prefiltered intake pressure set-point p_im^d (Newton on eta_vol)" causality="local" variability="continuous">
-      <Real unit="Pa"/>
+      <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
     <ScalarVariable name="p_em_ref" valueReference="206" description="Prefiltered exhaust pressure set-point p_em^d (eta_cmt and T_em at the set-point)" causality="local" variability="continuous">
-      <Real unit="Pa"/>
+      <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
     <ScalarVariable name="S_1" valueReference="207" description="Relative W_c tracking error (W_c - W_c_ref)/W_c_ref" causality="local" variability="continuous">
       <Real/>
@@ -119,10 +123,10 @@
       <Real/>
     </ScalarVariable>
     <ScalarVariable name="W_egr_dem" valueReference="209" description="Demanded (actual) EGR flow after reallocation" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="W_t_dem" valueReference="210" description="Demanded (actual) turbine flow after reallocation" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="Delta_hat_egr" valueReference="211" description="EGR flow fault estimate (W_act = (1 + Delta) W_nom); 0 for non-adaptive algorithms" causality="output" variability="continuous">
       <Real/>
@@ -131,7 +135,7 @@
       <Real/>
     </ScalarVariable>
     <ScalarVariable name="leak_hat_egr" valueReference="213" description="Additive EGR leak estimate (regression of the intake-balance EGR flow excess on the nominal valve flow and a constant)" causality="output" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="fault_egr" valueReference="214" description="EGR flow fault detected (|Delta_hat_egr| &gt; threshold for the hold time, not gated)" causality="output" variability="discrete">
       <Boolean/>
@@ -182,10 +186,10 @@
       <Real unit="s" min="0.001" max="100" start="0.3"/>
     </ScalarVariable>
     <ScalarVariable name="w_scale" valueReference="307" description="Normalisation of s1 = (W_c - W_c_ref)/w_scale" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="0.0001" max="100" start="0.1"/>
+      <Real unit="kg/s" displayUnit="g/s" min="0.0001" max="100" start="0.1"/>
     </ScalarVariable>
     <ScalarVariable name="p_scale" valueReference="308" description="Normalisation of s2 = (p_em - p_em_ref)/p_scale" causality="parameter" variability="fixed">
-      <Real unit="Pa" min="100" max="100000000" start="100000"/>
+      <Real unit="Pa" displayUnit="bar" min="100" max="100000000" start="100000"/>
     </ScalarVariable>
     <ScalarVariable name="sta_k1[1]" valueReference="309" description="STA/CESTA gain k1 of the W_c channel (normalised)" causality="parameter" variability="fixed">
       <Real min="0.001" max="1000" start="3"/>
@@ -284,7 +288,7 @@
       <Real unit="s" min="0" max="3600" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="leak_threshold" valueReference="336" description="Leak detection threshold on leak_hat_egr" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="1e-5" max="1" start="0.01"/>
+      <Real unit="kg/s" displayUnit="g/s" min="1e-5" max="1" start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="leak_window" valueReference="337" description="Forgetting window of the leak regression (excess EGR flow from the intake balance on nominal valve flow and a constant)" causality="parameter" variability="fixed">
       <Real unit="s" min="0.01" max="10000" start="10"/>
@@ -296,7 +300,7 @@
       <Real min="0.001" max="100" start="0.5"/>
     </ScalarVariable>
     <ScalarVariable name="leak_reset" valueReference="361" description="Prediction error of the leak regression that restarts it (fault onset)" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="1e-5" max="10" start="0.008"/>
+      <Real unit="kg/s" displayUnit="g/s" min="1e-5" max="10" start="0.008"/>
     </ScalarVariable>
     <ScalarVariable name="u_egr_min" valueReference="340" description="Lower EGR command limit" causality="parameter" variability="fixed">
       <Real unit="%" min="0" max="100" start="0"/>
@@ -389,19 +393,19 @@
       <Real/>
     </ScalarVariable>
     <ScalarVariable name="W_c_ref_raw" valueReference="612" description="Unfiltered W_c^d" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="p_em_ref_raw" valueReference="613" description="Unfiltered p_em^d" causality="local" variability="continuous">
-      <Real unit="Pa"/>
+      <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
     <ScalarVariable name="W_egr_cmd" valueReference="614" description="Nominal EGR valve flow of the command" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="W_t_cmd" valueReference="615" description="Nominal turbine flow of the command" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="W_egr_meas" valueReference="616" description="EGR flow from the intake-manifold balance (filtered)" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="fault_egr_type" valueReference="617" description="EGR fault type: +1 over-flow, -1 under-flow, 0 none" causality="local" variability="discrete">
       <Integer/>
@@ -418,15 +422,15 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="10"/>
-      <Unknown index="11"/>
-      <Unknown index="21"/>
-      <Unknown index="22"/>
-      <Unknown index="23"/>
-      <Unknown index="24"/>
-      <Unknown index="25"/>
-      <Unknown index="26"/>
-      <Unknown index="29"/>
+      <Unknown index="10" dependencies="" dependenciesKind=""/>
+      <Unknown index="11" dependencies="" dependenciesKind=""/>
+      <Unknown index="21" dependencies="" dependenciesKind=""/>
+      <Unknown index="22" dependencies="" dependenciesKind=""/>
+      <Unknown index="23" dependencies="" dependenciesKind=""/>
+      <Unknown index="24" dependencies="" dependenciesKind=""/>
+      <Unknown index="25" dependencies="" dependenciesKind=""/>
+      <Unknown index="26" dependencies="" dependenciesKind=""/>
+      <Unknown index="29" dependencies="" dependenciesKind=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="10"/>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{c217ac94-baca-7cda-de53-304e5ade854f}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{d93d5b63-b642-ee48-c9e7-cd1ac2c1fdcf}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DieselAirPath" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -13,12 +13,14 @@
     </Unit>
     <Unit name="K">
       <BaseUnit K="1"/>
+      <DisplayUnit name="degC" factor="1" offset="-273.15"/>
     </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2"/>
     </Unit>
     <Unit name="Pa">
       <BaseUnit kg="1" m="-1" s="-2"/>
+      <DisplayUnit name="bar" factor="1e-5" offset="0"/>
     </Unit>
     <Unit name="W">
       <BaseUnit kg="1" m="2" s="-3"/>
@@ -34,6 +36,7 @@
     </Unit>
     <Unit name="kg/s">
       <BaseUnit kg="1" s="-1"/>
+      <DisplayUnit name="g/s" factor="1000" offset="0"/>
     </Unit>
     <Unit name="m">
       <BaseUnit m="1"/>
@@ -47,6 +50,7 @@
     <Unit name="mg/cycle"/>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="rpm" factor="9.549296585513721" offset="0"/>
     </Unit>
     <Unit name="rpm">
       <BaseUnit s="-1" rad="1" factor="0.10471975511965977"/>
@@ -74,34 +78,34 @@
   <DefaultExperiment startTime="0" stopTime="10" stepSize="0.01"/>
   <ModelVariables>
     <ScalarVariable name="n_e" valueReference="100" description="Engine speed; saturated to [500, 2000] rpm inside the model (spec §1.1, §4 row 1)" causality="input" variability="continuous">
-      <Real unit="rpm" start="1500"/>
+      <Real unit="rpm" min="500" max="2000" start="1500"/>
     </ScalarVariable>
     <ScalarVariable name="u_delta" valueReference="101" description="Injected fuel per cycle and cylinder; saturated to [1, 250] (spec §1.1, §4 row 2)" causality="input" variability="continuous">
-      <Real unit="mg/cycle" start="110"/>
+      <Real unit="mg/cycle" min="1" max="250" start="110"/>
     </ScalarVariable>
     <ScalarVariable name="u_egr" valueReference="102" description="EGR valve command (0 closed, 100 open), before the dead time tau_degr; saturated to [0, 100] (spec §1.1, §2.6)" causality="input" variability="continuous">
-      <Real unit="%" start="80"/>
+      <Real unit="%" min="0" max="100" start="80"/>
     </ScalarVariable>
     <ScalarVariable name="u_vgt" valueReference="103" description="VGT command (0 closed, 100 open), before the dead time tau_dvgt; saturated to [20, 100] (spec §1.1, §2.7)" causality="input" variability="continuous">
-      <Real unit="%" start="75"/>
+      <Real unit="%" min="20" max="100" start="75"/>
     </ScalarVariable>
     <ScalarVariable name="p_im" valueReference="200" description="Intake manifold pressure as measured (true value + sensor bias fault_p_im_bias), state 1 (spec §2.9 D1; thesis eq. 4.1)" causality="output" variability="continuous">
-      <Real unit="Pa"/>
+      <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
     <ScalarVariable name="p_em" valueReference="201" description="Exhaust manifold pressure as measured (true value + fault_p_em_bias), state 2 (spec D2)" causality="output" variability="continuous">
-      <Real unit="Pa"/>
+      <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
     <ScalarVariable name="W_c" valueReference="202" description="Compressor mass flow as measured (true value + fault_W_c_bias) (spec K5)" causality="output" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="p_im_true" valueReference="203" description="True intake manifold pressure, state 1 (spec D1)" causality="output" variability="continuous">
-      <Real unit="Pa"/>
+      <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
     <ScalarVariable name="p_em_true" valueReference="204" description="True exhaust manifold pressure, state 2 (spec D2)" causality="output" variability="continuous">
-      <Real unit="Pa"/>
+      <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
     <ScalarVariable name="W_c_true" valueReference="205" description="True compressor mass flow (spec K5, W_c &gt;= 1e-4)" causality="output" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="X_Oim" valueReference="206" description="O2 mass fraction in the intake manifold, state 3 (spec D3)" causality="output" variability="continuous">
       <Real/>
@@ -110,7 +114,7 @@
       <Real/>
     </ScalarVariable>
     <ScalarVariable name="omega_t" valueReference="208" description="Turbocharger speed, state 5 (spec D5)" causality="output" variability="continuous">
-      <Real unit="rad/s"/>
+      <Real unit="rad/s" displayUnit="rpm"/>
     </ScalarVariable>
     <ScalarVariable name="n_t" valueReference="209" description="Turbocharger speed n_t = 30 omega_t / pi (spec §2.10)" causality="local" variability="continuous">
       <Real unit="rpm"/>
@@ -122,19 +126,19 @@
       <Real unit="%"/>
     </ScalarVariable>
     <ScalarVariable name="W_egr" valueReference="212" description="EGR mass flow incl. flow fault and leak (spec E5)" causality="output" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="W_t" valueReference="213" description="Turbine mass flow incl. flow fault (spec V7)" causality="output" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="W_ei" valueReference="214" description="Cylinder gas in-flow (spec C2)" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="W_eo" valueReference="215" description="Cylinder gas out-flow W_ei + W_f (spec C4)" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="W_f" valueReference="216" description="Fuel mass flow (spec C3)" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="lambda_O" valueReference="217" description="Oxygen/fuel ratio (spec C5)" causality="output" variability="continuous">
       <Real/>
@@ -146,16 +150,16 @@
       <Real unit="N.m"/>
     </ScalarVariable>
     <ScalarVariable name="T_em" valueReference="220" description="Exhaust manifold temperature (spec X1)" causality="output" variability="continuous">
-      <Real unit="K"/>
+      <Real unit="K" displayUnit="degC"/>
     </ScalarVariable>
     <ScalarVariable name="T_e" valueReference="221" description="Cylinder-out temperature, &lt;= 1500 K (spec T4)" causality="local" variability="continuous">
-      <Real unit="K"/>
+      <Real unit="K" displayUnit="degC"/>
     </ScalarVariable>
     <ScalarVariable name="T_c" valueReference="222" description="Compressor-out temperature (spec K8)" causality="local" variability="continuous">
-      <Real unit="K"/>
+      <Real unit="K" displayUnit="degC"/>
     </ScalarVariable>
     <ScalarVariable name="T_1" valueReference="223" description="Cylinder temperature at intake valve closing, memory output (spec T7, §3.1)" causality="local" variability="continuous">
-      <Real unit="K"/>
+      <Real unit="K" displayUnit="degC"/>
     </ScalarVariable>
     <ScalarVariable name="x_r" valueReference="224" description="Residual gas fraction, memory output (spec T6, §3.1)" causality="local" variability="continuous">
       <Real/>
@@ -224,25 +228,25 @@
       <Real min="1.05" max="1.6666666666666667" start="1.35"/>
     </ScalarVariable>
     <ScalarVariable name="T_amb" valueReference="309" description="Ambient temperature (compressor inlet), T_amb [K]" causality="parameter" variability="fixed">
-      <Real unit="K" min="223.15" max="333.15" start="298.4636219512196"/>
+      <Real unit="K" displayUnit="degC" min="223.15" max="333.15" start="298.4636219512196"/>
     </ScalarVariable>
     <ScalarVariable name="p_amb" valueReference="310" description="Ambient pressure (compressor inlet, turbine outlet), p_amb [Pa]" causality="parameter" variability="fixed">
-      <Real unit="Pa" min="50000" max="120000" start="101111.34146341463"/>
+      <Real unit="Pa" displayUnit="bar" min="50000" max="120000" start="101111.34146341463"/>
     </ScalarVariable>
     <ScalarVariable name="V_im" valueReference="311" description="Intake manifold volume, V_im [m^3]" causality="parameter" variability="fixed">
       <Real unit="m3" min="0.0021999999999999997" max="0.21999999999999997" start="0.022"/>
     </ScalarVariable>
     <ScalarVariable name="p_im_Init" valueReference="312" description="Initial intake manifold pressure (IC only), p_im(0) [Pa]" causality="parameter" variability="fixed">
-      <Real unit="Pa" min="50000" max="500000" start="101111.34146341463"/>
+      <Real unit="Pa" displayUnit="bar" min="50000" max="500000" start="101111.34146341463"/>
     </ScalarVariable>
     <ScalarVariable name="T_im" valueReference="313" description="Intake manifold temperature (constant), T_im [K]" causality="parameter" variability="fixed">
-      <Real unit="K" min="223.15" max="423.15" start="300.6185731707316"/>
+      <Real unit="K" displayUnit="degC" min="223.15" max="423.15" start="300.6185731707316"/>
     </ScalarVariable>
     <ScalarVariable name="V_em" valueReference="314" description="Exhaust manifold volume, V_em [m^3]" causality="parameter" variability="fixed">
       <Real unit="m3" min="0.002" max="0.2" start="0.02"/>
     </ScalarVariable>
     <ScalarVariable name="p_em_Init" valueReference="315" description="Initial exhaust manifold pressure (IC only), p_em(0) [Pa]" causality="parameter" variability="fixed">
-      <Real unit="Pa" min="50000" max="500000" start="101111.34146341463"/>
+      <Real unit="Pa" displayUnit="bar" min="50000" max="500000" start="101111.34146341463"/>
     </ScalarVariable>
     <ScalarVariable name="r_c" valueReference="316" description="Compression ratio, r_c [-]" causality="parameter" variability="fixed">
       <Real min="8" max="25" start="17"/>
@@ -260,7 +264,7 @@
       <Real min="1" max="16" start="6"/>
     </ScalarVariable>
     <ScalarVariable name="T_w" valueReference="321" description="Exhaust pipe wall temperature (spec §2.3, §8), T_w [K]" causality="parameter" variability="fixed">
-      <Real unit="K" min="223.15" max="773.15" start="298.4636219512196"/>
+      <Real unit="K" displayUnit="degC" min="223.15" max="773.15" start="298.4636219512196"/>
     </ScalarVariable>
     <ScalarVariable name="d_pipe" valueReference="322" description="Exhaust pipe diameter, d_pipe [m]" causality="parameter" variability="fixed">
       <Real unit="m" min="0.01" max="1" start="0.1"/>
@@ -314,7 +318,7 @@
       <Real min="0.3" max="1" start="0.7363607879724583"/>
     </ScalarVariable>
     <ScalarVariable name="w_copt" valueReference="339" description="Compressor flow at optimum efficiency, W_copt [kg/s]" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="0.027533757461959213" max="2.753375746195921" start="0.27533757461959213"/>
+      <Real unit="kg/s" displayUnit="g/s" min="0.027533757461959213" max="2.753375746195921" start="0.27533757461959213"/>
     </ScalarVariable>
     <ScalarVariable name="pi_copt" valueReference="340" description="Transformed pressure ratio at optimum compressor efficiency, π_copt [-]" causality="parameter" variability="fixed">
       <Real min="0.10455177468256369" max="10.45517746825637" start="1.045517746825637"/>
@@ -329,7 +333,7 @@
       <Real min="0.5" max="11.497021021059144" start="1.1497021021059144"/>
     </ScalarVariable>
     <ScalarVariable name="T_1_Init" valueReference="344" description="Initial value of the T_1 memory, T_1(0) [K]" causality="parameter" variability="fixed">
-      <Real unit="K" min="273" max="773.15" start="300.64178823529403"/>
+      <Real unit="K" displayUnit="degC" min="273" max="773.15" start="300.64178823529403"/>
     </ScalarVariable>
     <ScalarVariable name="x_r_Init" valueReference="345" description="Initial value of the x_r memory, x_r(0) [-]" causality="parameter" variability="fixed">
       <Real min="0" max="1" start="0"/>
@@ -371,13 +375,13 @@
       <Real min="0.13563440681098632" max="13.563440681098633" start="1.3563440681098633"/>
     </ScalarVariable>
     <ScalarVariable name="c_mVec[2]" valueReference="358" description="Turbine efficiency curvature law c_m = c_m1 (ω_t - c_m2)^c_m3, [c_m1, c_m2, c_m3] [-, rad/s, -] — element 2" causality="parameter" variability="fixed">
-      <Real unit="rad/s" min="276.9209201576692" max="2796" start="2769.2092015766916"/>
+      <Real unit="rad/s" displayUnit="rpm" min="276.9209201576692" max="2796" start="2769.2092015766916"/>
     </ScalarVariable>
     <ScalarVariable name="c_mVec[3]" valueReference="359" description="Turbine efficiency curvature law c_m = c_m1 (ω_t - c_m2)^c_m3, [c_m1, c_m2, c_m3] [-, rad/s, -] — element 3" causality="parameter" variability="fixed">
       <Real min="0.0010000098744565608" max="0.10000098744565608" start="0.010000098744565608"/>
     </ScalarVariable>
     <ScalarVariable name="w_tlin" valueReference="360" description="Turbo speed below which c_m is linear (spec §2.7 V4), w_tlin [rad/s]" causality="parameter" variability="fixed">
-      <Real unit="rad/s" min="2769.3" max="27969.012935924584" start="2796.9012935924584"/>
+      <Real unit="rad/s" displayUnit="rpm" min="2769.3" max="27969.012935924584" start="2796.9012935924584"/>
     </ScalarVariable>
     <ScalarVariable name="c_mlin" valueReference="361" description="c_m at w_tlin (linear branch), c_mlin [-]" causality="parameter" variability="fixed">
       <Real min="0.14021470818125312" max="14.021470818125312" start="1.4021470818125312"/>
@@ -407,7 +411,7 @@
       <Real unit="kg.m2" min="2e-5" max="0.002" start="0.0002"/>
     </ScalarVariable>
     <ScalarVariable name="omega_t_Init" valueReference="370" description="Initial turbo speed, ω_t(0) [rad/s]" causality="parameter" variability="fixed">
-      <Real unit="rad/s" min="100" max="20000" start="5235.987755982988"/>
+      <Real unit="rad/s" displayUnit="rpm" min="100" max="20000" start="5235.987755982988"/>
     </ScalarVariable>
     <ScalarVariable name="c_egr[1]" valueReference="371" description="EGR effective area polynomial in ũ_egr [%] (highest power first), [c_egr1, c_egr2, c_egr3] [-] — element 1" causality="parameter" variability="fixed">
       <Real min="-0.0011104237992346044" max="-1.1104237992346043e-5" start="-0.00011104237992346043"/>
@@ -461,7 +465,7 @@
       <Real unit="s" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_egr_leak" valueReference="404" description="Additive EGR leakage flow, flows even with the valve closed (thesis: 0.065 and 0.07 kg/s)" causality="parameter" variability="tunable">
-      <Real unit="kg/s" min="0" max="1" start="0"/>
+      <Real unit="kg/s" displayUnit="g/s" min="0" max="1" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_egr_leak_time" valueReference="405" description="Onset time of fault_egr_leak" causality="parameter" variability="tunable">
       <Real unit="s" start="0"/>
@@ -485,19 +489,19 @@
       <Real unit="s" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_p_im_bias" valueReference="412" description="Additive bias of the p_im sensor (output p_im; p_im_true is unaffected)" causality="parameter" variability="tunable">
-      <Real unit="Pa" min="-1000000" max="1000000" start="0"/>
+      <Real unit="Pa" displayUnit="bar" min="-1000000" max="1000000" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_p_im_bias_time" valueReference="413" description="Onset time of fault_p_im_bias" causality="parameter" variability="tunable">
       <Real unit="s" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_p_em_bias" valueReference="414" description="Additive bias of the p_em sensor" causality="parameter" variability="tunable">
-      <Real unit="Pa" min="-1000000" max="1000000" start="0"/>
+      <Real unit="Pa" displayUnit="bar" min="-1000000" max="1000000" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_p_em_bias_time" valueReference="415" description="Onset time of fault_p_em_bias" causality="parameter" variability="tunable">
       <Real unit="s" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_W_c_bias" valueReference="416" description="Additive bias of the W_c sensor" causality="parameter" variability="tunable">
-      <Real unit="kg/s" min="-1" max="1" start="0"/>
+      <Real unit="kg/s" displayUnit="g/s" min="-1" max="1" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="fault_W_c_bias_time" valueReference="417" description="Onset time of fault_W_c_bias" causality="parameter" variability="tunable">
       <Real unit="s" start="0"/>
@@ -559,23 +563,23 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="5"/>
-      <Unknown index="6"/>
-      <Unknown index="7"/>
-      <Unknown index="8"/>
-      <Unknown index="9"/>
-      <Unknown index="10"/>
-      <Unknown index="11"/>
-      <Unknown index="12"/>
-      <Unknown index="13"/>
-      <Unknown index="15"/>
-      <Unknown index="16"/>
-      <Unknown index="17"/>
-      <Unknown index="18"/>
-      <Unknown index="22"/>
-      <Unknown index="23"/>
-      <Unknown index="24"/>
-      <Unknown index="25"/>
+      <Unknown index="5" dependencies="" dependenciesKind=""/>
+      <Unknown index="6" dependencies="" dependenciesKind=""/>
+      <Unknown index="7" dependencies="" dependenciesKind=""/>
+      <Unknown index="8" dependencies="" dependenciesKind=""/>
+      <Unknown index="9" dependencies="" dependenciesKind=""/>
+      <Unknown index="10" dependencies="" dependenciesKind=""/>
+      <Unknown index="11" dependencies="" dependenciesKind=""/>
+      <Unknown index="12" dependencies="" dependenciesKind=""/>
+      <Unknown index="13" dependencies="" dependenciesKind=""/>
+      <Unknown index="15" dependencies="3" dependenciesKind="dependent"/>
+      <Unknown index="16" dependencies="4" dependenciesKind="dependent"/>
+      <Unknown index="17" dependencies="1 2 3" dependenciesKind="dependent dependent dependent"/>
+      <Unknown index="18" dependencies="1 2 4" dependenciesKind="dependent dependent dependent"/>
+      <Unknown index="22" dependencies="1 2" dependenciesKind="dependent dependent"/>
+      <Unknown index="23" dependencies="1 2 3" dependenciesKind="dependent dependent dependent"/>
+      <Unknown index="24" dependencies="1 2" dependenciesKind="dependent dependent"/>
+      <Unknown index="25" dependencies="1 2" dependenciesKind="dependent dependent"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="5"/>

@@ -38,7 +38,15 @@ impl<T> Var<T> {
             Some((lo, hi)) => (Some(lo), Some(hi)),
             None => (None, None),
         };
-        Var { vr, name, description, causality, variability, kind: Kind::Real { unit, min, max, get, set } }
+        Var {
+            vr,
+            name,
+            description,
+            causality,
+            variability,
+            depends_on: None,
+            kind: Kind::Real { unit, min, max, get, set },
+        }
     }
 
     /// A continuous Real input, with its declared range `[min, max]` if it has one.
@@ -107,6 +115,7 @@ impl<T> Var<T> {
             description,
             causality: Causality::Parameter,
             variability,
+            depends_on: None,
             kind: Kind::Boolean { get, set: Some(set) },
         }
     }
@@ -119,6 +128,7 @@ impl<T> Var<T> {
             description,
             causality: Causality::Output,
             variability: Variability::Discrete,
+            depends_on: None,
             kind: Kind::Boolean { get, set: None },
         }
     }
@@ -136,6 +146,7 @@ impl<T> Var<T> {
             description,
             causality: Causality::Local,
             variability: Variability::Discrete,
+            depends_on: None,
             kind: Kind::Integer { min: None, max: None, get, set: None },
         }
     }
@@ -144,6 +155,61 @@ impl<T> Var<T> {
     pub const fn discrete(self) -> Self {
         Var { variability: Variability::Discrete, ..self }
     }
+
+    /// The same output row with its direct dependencies on inputs declared (`&[]`: none; see
+    /// [`Var::depends_on`], checked by [`check_feedthrough`]).
+    pub const fn depends_on(self, inputs: &'static [&'static str]) -> Self {
+        Var { depends_on: Some(inputs), ..self }
+    }
+}
+
+/// Which outputs change when one input is set, without a step in between: for a model in step
+/// mode (`model`), each input in turn is set (on a copy) to another value within its declared
+/// range, the outputs are recomputed (`calculate_values`) and compared. Returns the observed
+/// (output, input) pairs, and `Err` if one of them is not declared in the output's
+/// `depends_on` (an undeclared direct feedthrough would let a master assume that no algebraic
+/// loop exists where one does).
+pub fn check_feedthrough<T: crate::Slave>(model: &T) -> Result<Vec<(&'static str, &'static str)>, String> {
+    let log = crate::Logger::silent();
+    let vars = T::variables();
+    let read = |m: &T| -> Vec<f64> {
+        vars.iter()
+            .filter(|v| v.causality == Causality::Output)
+            .map(|v| match v.kind {
+                Kind::Real { get, .. } => get(m),
+                Kind::Integer { get, .. } | Kind::Enumeration { get, .. } => f64::from(get(m)),
+                Kind::Boolean { get, .. } => f64::from(u8::from(get(m))),
+            })
+            .collect()
+    };
+    let mut base = model.clone();
+    base.calculate_values(&log).map_err(|e| e.message)?;
+    let y0 = read(&base);
+    let outputs: Vec<&Var<T>> = vars.iter().filter(|v| v.causality == Causality::Output).collect();
+    let mut found = Vec::new();
+    for input in vars.iter().filter(|v| v.causality == Causality::Input) {
+        let Kind::Real { min, max, get, set: Some(set), .. } = input.kind else { continue };
+        let x = get(&base);
+        let (lo, hi) = (min.unwrap_or(x - 1.0 - x.abs()), max.unwrap_or(x + 1.0 + x.abs()));
+        // a tenth of the range away from the current value, inside the range
+        let step = 0.1 * (hi - lo);
+        let x1 = if x + step <= hi { x + step } else { x - step };
+        let mut m = base.clone();
+        set(&mut m, x1)?;
+        m.calculate_values(&log).map_err(|e| e.message)?;
+        for (o, (a, b)) in outputs.iter().zip(y0.iter().zip(read(&m))) {
+            if *a != b {
+                found.push((o.name, input.name));
+                if !o.depends_on.is_none_or(|d| d.contains(&input.name)) {
+                    return Err(format!(
+                        "output {} changes when input {} is set ({a} -> {b}) but does not declare it in depends_on",
+                        o.name, input.name
+                    ));
+                }
+            }
+        }
+    }
+    Ok(found)
 }
 
 /// A Rust enum that is an FMI Enumeration, declared with [`enumeration!`](crate::enumeration).
@@ -200,6 +266,7 @@ pub fn enumeration_rows<T, E: FmiEnum>(
             description,
             causality: Causality::Parameter,
             variability,
+            depends_on: None,
             kind: Kind::Enumeration { type_name: E::TYPE_NAME, items: E::ITEMS, get, set: Some(set) },
         },
         Var {
@@ -208,6 +275,7 @@ pub fn enumeration_rows<T, E: FmiEnum>(
             description: mirror,
             causality: Causality::Parameter,
             variability,
+            depends_on: None,
             kind: Kind::Integer { min: Some(1), max: Some(E::ITEMS.len() as i32), get, set: Some(set) },
         },
     ]

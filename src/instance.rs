@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::logger::{Level, Logger};
 use crate::state::{Call, ModelState};
 use crate::status::{CallResult, Failure, Fmi2Error, Fmi2Res};
-use crate::variables::{BaseType, Kind, Var, VrIndex};
+use crate::variables::{BaseType, Causality, Kind, Var, VrIndex};
 use crate::{Slave, ffi};
 
 /// Marks a live instance (checked on every call to catch stale or foreign pointers early).
@@ -372,7 +372,7 @@ impl<T: Slave> Instance<T> {
         vrs: &[u32],
         values: &[V],
         want: BaseType,
-        check: impl Fn(&Kind<T>, V) -> Result<(), String>,
+        check: impl Fn(&Var<T>, V) -> Result<(), String>,
         read: impl Fn(&Kind<T>, &T) -> Option<V>,
         write: impl Fn(&Kind<T>, &mut T, V) -> crate::SetResult,
     ) -> CallResult {
@@ -401,7 +401,7 @@ impl<T: Slave> Instance<T> {
                 };
                 return Err(Failure::error(format!("cannot set '{}' (vr {vr}): {why}", var.name)));
             }
-            if let Err(e) = check(&var.kind, *v) {
+            if let Err(e) = check(var, *v) {
                 return Err(Failure::error(format!("cannot set '{}' (vr {vr}) to {v:?}: {e}", var.name)));
             }
             rows.push(row as u32);
@@ -479,17 +479,24 @@ impl<T: Slave> Instance<T> {
     }
 
     /// `fmi2SetReal`: rejects unknown references, wrong types, variables that cannot be set in
-    /// this state, NaN/Inf and values outside min/max, changing nothing in that case.
+    /// this state, NaN/Inf and parameter values outside min/max, changing nothing in that case
+    /// (finite input values outside min/max are the model's to saturate or clamp, with a warning).
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
         self.set_values(
             vrs,
             values,
             BaseType::Real,
-            |k, v| {
+            |var, v| {
                 if !v.is_finite() {
                     return Err("value is not finite".into());
                 }
-                if let Kind::Real { min, max, .. } = k {
+                // An input outside its declared range goes to the model's setter, which
+                // saturates or clamps it and warns (FMI 2.0 §2.2.7: the range is where the
+                // model is designed to operate); parameters outside are refused.
+                if var.causality == Causality::Input {
+                    return Ok(());
+                }
+                if let Kind::Real { min, max, .. } = &var.kind {
                     if let Some(lo) = min
                         && v < *lo
                     {
@@ -520,7 +527,7 @@ impl<T: Slave> Instance<T> {
             vrs,
             values,
             BaseType::Integer,
-            |k, v| match k {
+            |var, v| match &var.kind {
                 Kind::Integer { min, max, .. } => {
                     if min.is_some_and(|lo| v < lo) || max.is_some_and(|hi| v > hi) {
                         Err(format!("outside [{}, {}]", min.unwrap_or(i32::MIN), max.unwrap_or(i32::MAX)))

@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use crate::Slave;
 use crate::logger::{CATEGORIES, Logger};
-use crate::units::base_unit;
+use crate::units::{base_unit, display_unit};
 use crate::variables::{Causality, Kind, Var, check_table};
 
 /// A float as an `xs:double` literal that round-trips exactly.
@@ -37,13 +37,14 @@ fn canonical_table<T: Slave>() -> String {
             Kind::Enumeration { type_name, items, .. } => format!("Enum:{type_name}:{items:?}"),
         };
         s.push_str(&format!(
-            "{}|{}|{}|{}|{}|{}\n",
+            "{}|{}|{}|{}|{}|{}|{:?}\n",
             v.vr,
             v.name,
             v.causality.as_str(),
             v.variability.as_str(),
             kind,
-            v.description
+            v.description,
+            v.depends_on
         ));
     }
     s
@@ -137,6 +138,18 @@ struct Unit {
     name: String,
     #[serde(rename = "BaseUnit", skip_serializing_if = "Option::is_none")]
     base: Option<BaseUnitXml>,
+    #[serde(rename = "DisplayUnit", skip_serializing_if = "Option::is_none")]
+    display: Option<DisplayUnitXml>,
+}
+
+#[derive(Serialize)]
+struct DisplayUnitXml {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@factor")]
+    factor: String,
+    #[serde(rename = "@offset")]
+    offset: String,
 }
 
 #[derive(Serialize)]
@@ -245,6 +258,8 @@ struct ScalarVariable {
 struct RealXml {
     #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
     unit: Option<&'static str>,
+    #[serde(rename = "@displayUnit", skip_serializing_if = "Option::is_none")]
+    display_unit: Option<&'static str>,
     #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
     min: Option<String>,
     #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
@@ -295,6 +310,10 @@ struct Unknowns {
 struct UnknownXml {
     #[serde(rename = "@index")]
     index: usize,
+    #[serde(rename = "@dependencies", skip_serializing_if = "Option::is_none")]
+    dependencies: Option<String>,
+    #[serde(rename = "@dependenciesKind", skip_serializing_if = "Option::is_none")]
+    dependencies_kind: Option<String>,
 }
 
 fn scalar<T>(v: &Var<T>, model: &T) -> ScalarVariable {
@@ -314,6 +333,7 @@ fn scalar<T>(v: &Var<T>, model: &T) -> ScalarVariable {
         Kind::Real { unit, min, max, get, .. } => {
             sv.real = Some(RealXml {
                 unit: *unit,
+                display_unit: unit.and_then(display_unit).map(|d| d.0),
                 min: min.map(fmt_f64),
                 max: max.map(fmt_f64),
                 start: with_start.then(|| fmt_f64(get(model))),
@@ -359,6 +379,11 @@ pub fn model_description<T: Slave>() -> Result<String, String> {
                     rad: e[7],
                     factor: (factor != 1.0).then(|| fmt_f64(factor)),
                 }),
+                display: display_unit(n).map(|(name, factor, offset)| DisplayUnitXml {
+                    name,
+                    factor: fmt_f64(factor),
+                    offset: fmt_f64(offset),
+                }),
             })
             .collect(),
     });
@@ -383,17 +408,34 @@ pub fn model_description<T: Slave>() -> Result<String, String> {
         }
     }
 
+    // Outputs with their direct dependencies on inputs (FMI 2.0 §2.2.8): the indices of the
+    // inputs an output depends on within a communication point, each of kind "dependent".
+    let index_of = |name: &str| vars.iter().position(|v| v.name == name).map(|i| i + 1);
     let outputs: Vec<UnknownXml> = vars
         .iter()
         .enumerate()
         .filter(|(_, v)| v.causality == Causality::Output)
-        .map(|(i, _)| UnknownXml { index: i + 1 })
+        .map(|(i, v)| {
+            let deps: Option<Vec<usize>> = v.depends_on.map(|d| {
+                let mut d: Vec<usize> = d.iter().filter_map(|n| index_of(n)).collect();
+                d.sort_unstable();
+                d
+            });
+            UnknownXml {
+                index: i + 1,
+                dependencies: deps.as_ref().map(|d| d.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" ")),
+                dependencies_kind: deps.as_ref().map(|d| vec!["dependent"; d.len()].join(" ")),
+            }
+        })
         .collect();
+    // InitialUnknowns: every output (initial "calculated") and calculated parameter, without a
+    // dependencies attribute (in initialization mode they may depend on every input and
+    // parameter: the plant starts at the steady state of its inputs).
     let initial_unknowns: Vec<UnknownXml> = vars
         .iter()
         .enumerate()
         .filter(|(_, v)| matches!(v.causality, Causality::Output | Causality::CalculatedParameter))
-        .map(|(i, _)| UnknownXml { index: i + 1 })
+        .map(|(i, _)| UnknownXml { index: i + 1, dependencies: None, dependencies_kind: None })
         .collect();
 
     let md = Md {

@@ -31,3 +31,17 @@ pub fn base_unit(name: &str) -> Option<BaseUnit> {
         _ => return None,
     })
 }
+
+/// The display unit offered for a unit (FMI 2.0 §2.2.2 `<DisplayUnit>`: name, factor, offset,
+/// with display value = factor·value + offset), if any: bar for pressures, °C (`degC`) for
+/// temperatures, g/s for mass flows, rpm for angular speeds. Every Real variable with such a
+/// unit gets it as its `displayUnit`.
+pub fn display_unit(unit: &str) -> Option<(&'static str, f64, f64)> {
+    Some(match unit {
+        "Pa" => ("bar", 1e-5, 0.0),
+        "K" => ("degC", 1.0, -273.15),
+        "kg/s" => ("g/s", 1e3, 0.0),
+        "rad/s" => ("rpm", 30.0 / std::f64::consts::PI, 0.0),
+        _ => return None,
+    })
+}

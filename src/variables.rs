@@ -120,6 +120,11 @@ pub struct Var<T> {
     pub causality: Causality,
     /// Variability.
     pub variability: Variability,
+    /// For an output: the inputs it depends on directly, within a communication point (a set
+    /// input changes it before the next `fmi2DoStep`), rendered as `dependencies` in
+    /// `<ModelStructure><Outputs>`; `Some(&[])` is no direct feedthrough, `None` leaves the
+    /// attribute out (the output may depend on every input).
+    pub depends_on: Option<&'static [&'static str]>,
     /// Type, getter and setter.
     pub kind: Kind<T>,
 }
@@ -209,6 +214,16 @@ pub fn check_table<T>(vars: &[Var<T>]) -> Result<(), String> {
         }
         if v.description.is_empty() {
             return Err(format!("{}: missing description", v.name));
+        }
+        if let Some(deps) = v.depends_on {
+            if v.causality != Causality::Output {
+                return Err(format!("{}: only outputs declare dependencies", v.name));
+            }
+            for d in deps {
+                if !vars.iter().any(|x| x.name == *d && x.causality == Causality::Input) {
+                    return Err(format!("{}: depends on {d}, which is not an input", v.name));
+                }
+            }
         }
     }
     Ok(())

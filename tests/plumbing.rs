@@ -69,6 +69,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "state",
         causality: Causality::Output,
         variability: Variability::Continuous,
+        depends_on: None,
         kind: Kind::Real { unit: Some("K"), min: None, max: None, get: |m| m.x, set: None },
     },
     Var {
@@ -77,6 +78,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "rate",
         causality: Causality::Parameter,
         variability: Variability::Fixed,
+        depends_on: None,
         kind: Kind::Real { unit: Some("1/s"), min: Some(0.0), max: Some(1e3), get: |m| m.k, set: Some(set_k) },
     },
     Var {
@@ -85,7 +87,8 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "input",
         causality: Causality::Input,
         variability: Variability::Continuous,
-        kind: Kind::Real { unit: None, min: None, max: None, get: |m| m.u, set: Some(set_u) },
+        depends_on: None,
+        kind: Kind::Real { unit: None, min: Some(-100.0), max: Some(100.0), get: |m| m.u, set: Some(set_u) },
     },
     Var {
         vr: 3,
@@ -93,6 +96,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "tunable",
         causality: Causality::Parameter,
         variability: Variability::Tunable,
+        depends_on: None,
         kind: Kind::Real {
             unit: None,
             min: None,
@@ -110,6 +114,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "an enumeration",
         causality: Causality::Parameter,
         variability: Variability::Fixed,
+        depends_on: None,
         kind: Kind::Enumeration {
             type_name: "Mode",
             items: &[("A", "first"), ("B", "second")],
@@ -126,6 +131,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "a boolean",
         causality: Causality::Parameter,
         variability: Variability::Fixed,
+        depends_on: None,
         kind: Kind::Boolean {
             get: |m| m.flag,
             set: Some(|m, v| {
@@ -140,6 +146,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "initial state",
         causality: Causality::Parameter,
         variability: Variability::Fixed,
+        depends_on: None,
         kind: Kind::Real { unit: Some("K"), min: None, max: None, get: |m| m.x0, set: Some(set_x0) },
     },
     Var {
@@ -148,6 +155,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "make doStep panic",
         causality: Causality::Parameter,
         variability: Variability::Tunable,
+        depends_on: None,
         kind: Kind::Boolean {
             get: |m| m.panic_in_step,
             set: Some(|m, v| {
@@ -162,6 +170,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "an integer",
         causality: Causality::Parameter,
         variability: Variability::Fixed,
+        depends_on: None,
         kind: Kind::Integer {
             min: Some(1),
             max: Some(10),
@@ -178,6 +187,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "gain * x",
         causality: Causality::Output,
         variability: Variability::Continuous,
+        depends_on: None,
         kind: Kind::Real { unit: None, min: None, max: None, get: |m| m.gain * m.x, set: None },
     },
     Var {
@@ -186,6 +196,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "1/x (infinite at x = 0)",
         causality: Causality::Output,
         variability: Variability::Continuous,
+        depends_on: None,
         kind: Kind::Real { unit: None, min: None, max: None, get: |m| 1.0 / m.x, set: None },
     },
     Var {
@@ -194,6 +205,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "make doStep return fmi2Warning without logging anything",
         causality: Causality::Parameter,
         variability: Variability::Tunable,
+        depends_on: None,
         kind: Kind::Boolean {
             get: |m| m.warn_silently,
             set: Some(|m, v| {
@@ -208,6 +220,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "calculate_values calls",
         causality: Causality::Local,
         variability: Variability::Discrete,
+        depends_on: None,
         kind: Kind::Integer { min: None, max: None, get: |m| m.calculations as i32, set: None },
     },
 ];
@@ -384,6 +397,8 @@ fn settability_follows_the_phase() {
     assert!(last_error(&i).contains("fixed parameter"));
 }
 
+/// The input u declares max = 100: a finite value above it is not refused by the plumbing but
+/// passed to the model, which clamps it with a warning (FMI 2.0 §2.2.7).
 #[test]
 fn setter_warnings_become_fmi2warning_and_are_logged_verbatim() {
     let mut i = initialized();
@@ -783,6 +798,7 @@ static TINY_VARS: &[Var<Tiny>] = &[Var {
     description: "output",
     causality: Causality::Output,
     variability: Variability::Continuous,
+    depends_on: None,
     kind: Kind::Real { unit: None, min: None, max: None, get: |m| m.y, set: None },
 }];
 

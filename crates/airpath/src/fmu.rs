@@ -167,13 +167,22 @@ macro_rules! flag {
     };
 }
 
-/// Inputs, outputs and the 2xx locals.
+/// Inputs an output computed from the cylinder flows depends on directly: W_f, W_ei and the
+/// cylinder-out temperature are algebraic in n_e and u_delta (docs/plant-model.md#outputs).
+const OPERATING_POINT: &[&str] = &["n_e", "u_delta"];
+/// The EGR flow: T_em (operating point) and, with the actuator dynamics off, u_egr directly.
+const EGR_FLOW: &[&str] = &["n_e", "u_delta", "u_egr"];
+/// The turbine flow: T_em (operating point) and, with the actuator dynamics off, u_vgt directly.
+const TURBINE_FLOW: &[&str] = &["n_e", "u_delta", "u_vgt"];
+
+/// Inputs, outputs and the 2xx locals; each output declares its direct dependencies on the
+/// inputs (tested: `declared_dependencies_are_the_observed_direct_feedthrough`).
 static SIGNALS: &[Var<DieselAirPath>] = &[
     Var::input(
         100,
         "n_e",
         Some("rpm"),
-        None,
+        Some(INPUT_LIMITS[0]),
         |m| m.plant.inputs.n_e,
         |m, v| m.set_input(0, v),
         "Engine speed; saturated to [500, 2000] rpm inside the model (spec §1.1, §4 row 1)",
@@ -182,7 +191,7 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
         101,
         "u_delta",
         Some("mg/cycle"),
-        None,
+        Some(INPUT_LIMITS[1]),
         |m| m.plant.inputs.u_delta,
         |m, v| m.set_input(1, v),
         "Injected fuel per cycle and cylinder; saturated to [1, 250] (spec §1.1, §4 row 2)",
@@ -191,7 +200,7 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
         102,
         "u_egr",
         Some("%"),
-        None,
+        Some(INPUT_LIMITS[2]),
         |m| m.plant.inputs.u_egr,
         |m, v| m.set_input(2, v),
         "EGR valve command (0 closed, 100 open), before the dead time tau_degr; saturated to [0, 100] (spec §1.1, §2.6)",
@@ -200,7 +209,7 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
         103,
         "u_vgt",
         Some("%"),
-        None,
+        Some(INPUT_LIMITS[3]),
         |m| m.plant.inputs.u_vgt,
         |m, v| m.set_input(3, v),
         "VGT command (0 closed, 100 open), before the dead time tau_dvgt; saturated to [20, 100] (spec §1.1, §2.7)",
@@ -209,53 +218,70 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
         200,
         "p_im",
         Some("Pa"),
-        |m| m.meas.p_im,
+        |m: &DieselAirPath| m.meas.p_im,
         "Intake manifold pressure as measured (true value + sensor bias fault_p_im_bias), state 1 (spec §2.9 D1; thesis eq. 4.1)",
-    ),
+    )
+    .depends_on(&[]),
     Var::output(
         201,
         "p_em",
         Some("Pa"),
-        |m| m.meas.p_em,
+        |m: &DieselAirPath| m.meas.p_em,
         "Exhaust manifold pressure as measured (true value + fault_p_em_bias), state 2 (spec D2)",
-    ),
+    )
+    .depends_on(&[]),
     Var::output(
         202,
         "W_c",
         Some("kg/s"),
-        |m| m.meas.W_c,
+        |m: &DieselAirPath| m.meas.W_c,
         "Compressor mass flow as measured (true value + fault_W_c_bias) (spec K5)",
-    ),
-    Var::output(203, "p_im_true", Some("Pa"), |m| m.out.p_im, "True intake manifold pressure, state 1 (spec D1)"),
-    Var::output(204, "p_em_true", Some("Pa"), |m| m.out.p_em, "True exhaust manifold pressure, state 2 (spec D2)"),
-    Var::output(205, "W_c_true", Some("kg/s"), |m| m.out.W_c, "True compressor mass flow (spec K5, W_c >= 1e-4)"),
-    Var::output(206, "X_Oim", None, |m| m.out.X_Oim, "O2 mass fraction in the intake manifold, state 3 (spec D3)"),
-    Var::output(207, "X_Oem", None, |m| m.out.X_Oem, "O2 mass fraction in the exhaust manifold, state 4 (spec D4)"),
-    Var::output(208, "omega_t", Some("rad/s"), |m| m.out.omega_t, "Turbocharger speed, state 5 (spec D5)"),
+    )
+    .depends_on(&[]),
+    Var::output(203, "p_im_true", Some("Pa"), |m: &DieselAirPath| m.out.p_im, "True intake manifold pressure, state 1 (spec D1)")
+    .depends_on(&[]),
+    Var::output(204, "p_em_true", Some("Pa"), |m: &DieselAirPath| m.out.p_em, "True exhaust manifold pressure, state 2 (spec D2)")
+    .depends_on(&[]),
+    Var::output(205, "W_c_true", Some("kg/s"), |m: &DieselAirPath| m.out.W_c, "True compressor mass flow (spec K5, W_c >= 1e-4)")
+    .depends_on(&[]),
+    Var::output(206, "X_Oim", None, |m: &DieselAirPath| m.out.X_Oim, "O2 mass fraction in the intake manifold, state 3 (spec D3)")
+    .depends_on(&[]),
+    Var::output(207, "X_Oem", None, |m: &DieselAirPath| m.out.X_Oem, "O2 mass fraction in the exhaust manifold, state 4 (spec D4)")
+    .depends_on(&[]),
+    Var::output(208, "omega_t", Some("rad/s"), |m: &DieselAirPath| m.out.omega_t, "Turbocharger speed, state 5 (spec D5)")
+    .depends_on(&[]),
     Var::local(209, "n_t", Some("rpm"), |m| m.out.n_t, "Turbocharger speed n_t = 30 omega_t / pi (spec §2.10)"),
     Var::output(
         210,
         "u_egr_act",
         Some("%"),
-        |m| m.out.u_egr_act,
+        |m: &DieselAirPath| m.out.u_egr_act,
         "Effective EGR valve position (spec E1, incl. offset/stuck faults)",
-    ),
+    )
+    .depends_on(&["u_egr"]),
     Var::output(
         211,
         "u_vgt_act",
         Some("%"),
-        |m| m.out.u_vgt_act,
+        |m: &DieselAirPath| m.out.u_vgt_act,
         "Effective VGT position, state 8 (spec V1, incl. offset/stuck faults)",
-    ),
-    Var::output(212, "W_egr", Some("kg/s"), |m| m.out.W_egr, "EGR mass flow incl. flow fault and leak (spec E5)"),
-    Var::output(213, "W_t", Some("kg/s"), |m| m.out.W_t, "Turbine mass flow incl. flow fault (spec V7)"),
+    )
+    .depends_on(&["u_vgt"]),
+    Var::output(212, "W_egr", Some("kg/s"), |m: &DieselAirPath| m.out.W_egr, "EGR mass flow incl. flow fault and leak (spec E5)")
+    .depends_on(EGR_FLOW),
+    Var::output(213, "W_t", Some("kg/s"), |m: &DieselAirPath| m.out.W_t, "Turbine mass flow incl. flow fault (spec V7)")
+    .depends_on(TURBINE_FLOW),
     Var::local(214, "W_ei", Some("kg/s"), |m| m.out.W_ei, "Cylinder gas in-flow (spec C2)"),
     Var::local(215, "W_eo", Some("kg/s"), |m| m.out.W_eo, "Cylinder gas out-flow W_ei + W_f (spec C4)"),
     Var::local(216, "W_f", Some("kg/s"), |m| m.out.W_f, "Fuel mass flow (spec C3)"),
-    Var::output(217, "lambda_O", None, |m| m.out.lambda_O, "Oxygen/fuel ratio (spec C5)"),
-    Var::output(218, "x_egr", None, |m| m.out.x_egr, "EGR fraction W_egr/(W_c + W_egr), <= 0.9 (spec §2.10)"),
-    Var::output(219, "M_e", Some("N.m"), |m| m.out.M_e, "Engine torque (spec Q4)"),
-    Var::output(220, "T_em", Some("K"), |m| m.out.T_em, "Exhaust manifold temperature (spec X1)"),
+    Var::output(217, "lambda_O", None, |m: &DieselAirPath| m.out.lambda_O, "Oxygen/fuel ratio (spec C5)")
+    .depends_on(OPERATING_POINT),
+    Var::output(218, "x_egr", None, |m: &DieselAirPath| m.out.x_egr, "EGR fraction W_egr/(W_c + W_egr), <= 0.9 (spec §2.10)")
+    .depends_on(EGR_FLOW),
+    Var::output(219, "M_e", Some("N.m"), |m: &DieselAirPath| m.out.M_e, "Engine torque (spec Q4)")
+    .depends_on(OPERATING_POINT),
+    Var::output(220, "T_em", Some("K"), |m: &DieselAirPath| m.out.T_em, "Exhaust manifold temperature (spec X1)")
+    .depends_on(OPERATING_POINT),
     Var::local(221, "T_e", Some("K"), |m| m.out.T_e, "Cylinder-out temperature, <= 1500 K (spec T4)"),
     Var::local(222, "T_c", Some("K"), |m| m.out.T_c, "Compressor-out temperature (spec K8)"),
     Var::local(
@@ -652,6 +678,35 @@ mod tests {
         ] {
             assert!(VARIABLES.iter().any(|v| v.name == name), "{name} missing");
         }
+    }
+
+    /// The declared direct feedthrough (ModelStructure `dependencies`) is what the model does:
+    /// observed by setting each input in step mode and reading the outputs without a step, with
+    /// the actuator dynamics on (default) and off (the saturated command acts directly).
+    #[test]
+    fn declared_dependencies_are_the_observed_direct_feedthrough() {
+        let log = Logger::silent();
+        let outputs: Vec<_> = VARIABLES.iter().filter(|v| v.causality == fmi2::Causality::Output).collect();
+        assert!(outputs.iter().all(|v| v.depends_on.is_some()), "every output declares its dependencies");
+        let mut declared: Vec<(&str, &str)> =
+            outputs.iter().flat_map(|v| v.depends_on.unwrap().iter().map(|i| (v.name, *i))).collect();
+        declared.sort_unstable();
+        let mut observed = Vec::new();
+        for dynamics in [true, false] {
+            for (n_e, u_delta, u_egr, u_vgt) in [(1500.0, 110.0, 80.0, 75.0), (1000.0, 60.0, 20.0, 40.0)] {
+                let mut m = DieselAirPath::instantiate(None, &log).unwrap();
+                m.plant.inputs = crate::dynamics::Inputs { n_e, u_delta, u_egr, u_vgt };
+                m.plant.modes.egr_actuator_dynamics = dynamics;
+                m.plant.modes.vgt_actuator_dynamics = dynamics;
+                m.enter_initialization_mode(0.0, &log).unwrap();
+                m.exit_initialization_mode(0.0, &log).unwrap();
+                m.do_step(0.0, 0.05, &log).unwrap();
+                observed.extend(fmi2::declare::check_feedthrough(&m).unwrap());
+            }
+        }
+        observed.sort_unstable();
+        observed.dedup();
+        assert_eq!(observed, declared);
     }
 
     #[test]

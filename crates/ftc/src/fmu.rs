@@ -39,6 +39,23 @@ pub fn time_limit(ts: f64) -> f64 {
     SAMPLE_TOL * ts / (8.0 * f64::EPSILON)
 }
 
+/// The start values of the inputs: DieselAirPath's steady state at n_e = 1500 rpm, u_delta =
+/// 120 mg/cycle under the default controller's own commands (u_egr = 40 %, u_vgt = 25 %: the
+/// state the reference run of `xtask::reference::controller_closed_loop` holds before its fault),
+/// so that the FMU run alone with its start values (the DefaultExperiment) shows the controller
+/// holding that operating point without a false alarm.
+pub const START_INPUTS: Measurements = Measurements {
+    n_e: 1500.0,
+    u_delta: 120.0,
+    p_im: 209268.89,
+    p_em: 259239.75,
+    W_c: 0.25716058,
+    omega_t: 7818.8898,
+    T_em: 701.56974,
+    lambda_O_ref_in: 2.0,
+    x_egr_ref_in: 0.25,
+};
+
 /// The AirPathFTC FMU: the controller, its parameters, the current inputs and the sample clock.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct AirPathFTC {
@@ -59,7 +76,7 @@ impl AirPathFTC {
     fn new() -> Result<Self, String> {
         let params = Params::default();
         let ctl = Controller::new(params.clone(), airpath::Params::default())?;
-        Ok(AirPathFTC { params, ctl, y: Measurements::default(), t0: 0.0, k: 0, built: true, warned: 0 })
+        Ok(AirPathFTC { params, ctl, y: START_INPUTS, t0: 0.0, k: 0, built: true, warned: 0 })
     }
 
     fn out(&self) -> &Output {
@@ -129,15 +146,8 @@ impl AirPathFTC {
     /// Sets one input (finiteness is checked by the plumbing). A finite value outside the
     /// admissible range — e.g. the 0.0 a Jacobi master feeds before its first exchange — is
     /// clamped to the range with a warning, the first time for each input.
-    fn set_input(
-        &mut self,
-        idx: u32,
-        name: &str,
-        v: f64,
-        lo: f64,
-        hi: f64,
-        f: impl FnOnce(&mut Measurements, f64),
-    ) -> SetResult {
+    fn set_input(&mut self, idx: usize, v: f64, f: impl FnOnce(&mut Measurements, f64)) -> SetResult {
+        let (lo, hi) = INPUT_RANGES[idx];
         if v >= lo && v <= hi {
             f(&mut self.y, v);
             return Ok(None);
@@ -148,103 +158,123 @@ impl AirPathFTC {
             return Ok(None);
         }
         self.warned |= bit;
+        let name = SIGNALS[idx].name;
         Ok(Some(format!(
             "input {name} = {v} is outside its admissible range [{lo}, {hi}] and is clamped to it; warned once"
         )))
     }
 }
 
-/// Inputs, outputs and the 2xx locals.
+/// The admissible range of each input, in value-reference order: the inputs are the first rows
+/// of [`SIGNALS`] (declared as min/max; a finite value outside is clamped to it, with a warning
+/// the first time).
+const INPUT_RANGES: [(f64, f64); 9] = [
+    (0.0, 10000.0), // n_e
+    (0.0, 1000.0),  // u_delta
+    (1.0, 5.0e6),   // p_im
+    (1.0, 5.0e6),   // p_em
+    (0.0, 10.0),    // W_c
+    (0.0, 50000.0), // omega_t
+    (1.0, 3000.0),  // T_em
+    (0.0, 100.0),   // lambda_O_ref_in
+    (0.0, 0.99),    // x_egr_ref_in
+];
+
+/// Inputs, outputs and the 2xx locals. The outputs are computed at the samples inside
+/// `fmi2DoStep` only: none depends directly on an input (tested:
+/// `outputs_have_no_direct_feedthrough`).
 static SIGNALS: &[Var<AirPathFTC>] = &[
     Var::input(
         100,
         "n_e",
         Some("rpm"),
-        None,
+        Some(INPUT_RANGES[0]),
         |m| m.y.n_e,
-        |m, v| m.set_input(0, "n_e", v, 0.0, 10000.0, |y, v| y.n_e = v),
+        |m, v| m.set_input(0, v, |y, v| y.n_e = v),
         "Engine speed (exogenous); clamped to [500, 2000] rpm inside",
     ),
     Var::input(
         101,
         "u_delta",
         Some("mg/cycle"),
-        None,
+        Some(INPUT_RANGES[1]),
         |m| m.y.u_delta,
-        |m, v| m.set_input(1, "u_delta", v, 0.0, 1000.0, |y, v| y.u_delta = v),
+        |m, v| m.set_input(1, v, |y, v| y.u_delta = v),
         "Injected fuel per cycle and cylinder (exogenous); clamped to [1, 250] inside",
     ),
     Var::input(
         102,
         "p_im",
         Some("Pa"),
-        None,
+        Some(INPUT_RANGES[2]),
         |m| m.y.p_im,
-        |m, v| m.set_input(2, "p_im", v, 1.0, 5.0e6, |y, v| y.p_im = v),
+        |m, v| m.set_input(2, v, |y, v| y.p_im = v),
         "Measured intake manifold pressure (clamped >= 1.005 p_amb inside, spec section 8.10)",
     ),
     Var::input(
         103,
         "p_em",
         Some("Pa"),
-        None,
+        Some(INPUT_RANGES[3]),
         |m| m.y.p_em,
-        |m, v| m.set_input(3, "p_em", v, 1.0, 5.0e6, |y, v| y.p_em = v),
+        |m, v| m.set_input(3, v, |y, v| y.p_em = v),
         "Measured exhaust manifold pressure (clamped >= 1.001 p_amb inside)",
     ),
     Var::input(
         104,
         "W_c",
         Some("kg/s"),
-        None,
+        Some(INPUT_RANGES[4]),
         |m| m.y.W_c,
-        |m, v| m.set_input(4, "W_c", v, 0.0, 10.0, |y, v| y.W_c = v),
+        |m, v| m.set_input(4, v, |y, v| y.W_c = v),
         "Measured compressor mass flow",
     ),
     Var::input(
         105,
         "omega_t",
         Some("rad/s"),
-        None,
+        Some(INPUT_RANGES[5]),
         |m| m.y.omega_t,
-        |m, v| m.set_input(5, "omega_t", v, 0.0, 50000.0, |y, v| y.omega_t = v),
+        |m, v| m.set_input(5, v, |y, v| y.omega_t = v),
         "Turbocharger speed (for the eta_tm gain scheduling)",
     ),
     Var::input(
         106,
         "T_em",
         Some("K"),
-        None,
+        Some(INPUT_RANGES[6]),
         |m| m.y.T_em,
-        |m, v| m.set_input(6, "T_em", v, 1.0, 3000.0, |y, v| y.T_em = v),
+        |m, v| m.set_input(6, v, |y, v| y.T_em = v),
         "Exhaust manifold temperature (for k2, b and the inversions)",
     ),
     Var::input(
         107,
         "lambda_O_ref_in",
         None,
-        None,
+        Some(INPUT_RANGES[7]),
         |m| m.y.lambda_O_ref_in,
-        |m, v| m.set_input(7, "lambda_O_ref_in", v, 0.0, 100.0, |y, v| y.lambda_O_ref_in = v),
+        |m, v| m.set_input(7, v, |y, v| y.lambda_O_ref_in = v),
         "Oxygen/fuel ratio set-point, used when setpoint_source = INPUTS (clamped to [1, 20])",
     ),
     Var::input(
         108,
         "x_egr_ref_in",
         None,
-        None,
+        Some(INPUT_RANGES[8]),
         |m| m.y.x_egr_ref_in,
-        |m, v| m.set_input(8, "x_egr_ref_in", v, 0.0, 0.99, |y, v| y.x_egr_ref_in = v),
+        |m, v| m.set_input(8, v, |y, v| y.x_egr_ref_in = v),
         "EGR fraction set-point, used when setpoint_source = INPUTS (clamped to [0, 0.6])",
     ),
     Var::output(
         200,
         "u_egr",
         Some("%"),
-        |m| m.out().u_egr,
+        |m: &AirPathFTC| m.out().u_egr,
         "EGR valve command (0 closed), within [u_egr_min, u_egr_max]",
-    ),
-    Var::output(201, "u_vgt", Some("%"), |m| m.out().u_vgt, "VGT command (0 closed), within [u_vgt_min, u_vgt_max]"),
+    )
+    .depends_on(&[]),
+    Var::output(201, "u_vgt", Some("%"), |m: &AirPathFTC| m.out().u_vgt, "VGT command (0 closed), within [u_vgt_min, u_vgt_max]")
+    .depends_on(&[]),
     Var::local(202, "lambda_O_ref", None, |m| m.out().lambda_O_ref, "lambda_O set-point in use"),
     Var::local(203, "x_egr_ref", None, |m| m.out().x_egr_ref, "x_egr set-point in use"),
     Var::local(
@@ -276,36 +306,42 @@ static SIGNALS: &[Var<AirPathFTC>] = &[
         211,
         "Delta_hat_egr",
         None,
-        |m| m.out().Delta_hat_egr,
+        |m: &AirPathFTC| m.out().Delta_hat_egr,
         "EGR flow fault estimate (W_act = (1 + Delta) W_nom); 0 for non-adaptive algorithms",
-    ),
+    )
+    .depends_on(&[]),
     Var::output(
         212,
         "Delta_hat_vgt",
         None,
-        |m| m.out().Delta_hat_vgt,
+        |m: &AirPathFTC| m.out().Delta_hat_vgt,
         "VGT flow fault estimate; 0 for non-adaptive algorithms",
-    ),
+    )
+    .depends_on(&[]),
     Var::output(
         213,
         "leak_hat_egr",
         Some("kg/s"),
-        |m| m.out().leak_hat_egr,
+        |m: &AirPathFTC| m.out().leak_hat_egr,
         "Additive EGR leak estimate (regression of the intake-balance EGR flow excess on the nominal valve flow and a constant)",
-    ),
+    )
+    .depends_on(&[]),
     Var::bool_output(
         214,
         "fault_egr",
-        |m| m.out().fault_egr,
+        |m: &AirPathFTC| m.out().fault_egr,
         "EGR flow fault detected (|Delta_hat_egr| > threshold for the hold time, not gated)",
-    ),
-    Var::bool_output(215, "fault_vgt", |m| m.out().fault_vgt, "VGT flow fault detected"),
+    )
+    .depends_on(&[]),
+    Var::bool_output(215, "fault_vgt", |m: &AirPathFTC| m.out().fault_vgt, "VGT flow fault detected")
+    .depends_on(&[]),
     Var::bool_output(
         216,
         "fault_leak",
-        |m| m.out().fault_leak,
+        |m: &AirPathFTC| m.out().fault_leak,
         "Additive EGR leak detected (leak_hat_egr > leak_threshold for the hold time)",
-    ),
+    )
+    .depends_on(&[]),
     Var::bool_local(
         217,
         "sat_egr",
@@ -317,9 +353,10 @@ static SIGNALS: &[Var<AirPathFTC>] = &[
         219,
         "u_delta_max",
         Some("mg/cycle"),
-        |m| m.out().u_delta_max,
+        |m: &AirPathFTC| m.out().u_delta_max,
         "Smoke limit: the largest fuel that keeps lambda_O >= lambda_min for the oxygen the cylinders receive now (observer of the intake/exhaust oxygen fractions on the measured flows); a master applies min(driver fuel, u_delta_max) to the engine",
-    ),
+    )
+    .depends_on(&[]),
 ];
 
 /// Locals (value references 6xx).
@@ -566,6 +603,11 @@ mod tests {
             };
             assert!(ok, "{} has VR {}", v.name, v.vr);
         }
+        for (i, range) in INPUT_RANGES.iter().enumerate() {
+            let v = &SIGNALS[i];
+            assert_eq!(v.causality, Causality::Input, "{}", v.name);
+            assert!(matches!(v.kind, Kind::Real { min, max, .. } if (min, max) == (Some(range.0), Some(range.1))));
+        }
         // fmpy plots every output in its own row and plotly refuses more than 17 rows; 8 of the
         // 17 are reserved for the diagnosis outputs
         let outputs = VARIABLES.iter().filter(|v| v.causality == Causality::Output).count();
@@ -638,6 +680,27 @@ mod tests {
             let k = m.first_sample_from(x);
             assert!(m.sample_time(k) >= x && (k == 0 || m.sample_time(k - 1) < x), "{x}: {k}");
         }
+    }
+
+    /// The outputs change only at the samples inside doStep: setting an input and reading the
+    /// outputs without a step gives the old values (ModelStructure `dependencies=""`).
+    #[test]
+    fn outputs_have_no_direct_feedthrough() {
+        let log = Logger::silent();
+        let outputs: Vec<_> = VARIABLES.iter().filter(|v| v.causality == Causality::Output).collect();
+        assert!(outputs.iter().all(|v| v.depends_on == Some(&[])), "every output declares no dependency");
+        let mut m = AirPathFTC::instantiate(None, &log).unwrap();
+        m.y = Measurements { n_e: 1500.0, u_delta: 120.0, p_im: 1.6e5, p_em: 1.9e5, W_c: 0.2, ..m.y };
+        m.exit_initialization_mode(0.0, &log).unwrap();
+        for k in 0..20 {
+            m.do_step(k as f64 * 0.01, 0.01, &log).unwrap();
+        }
+        assert_eq!(fmi2::declare::check_feedthrough(&m).unwrap(), vec![]);
+        // negative control: a step after the input change does change the commands
+        let mut n = m.clone();
+        n.y.p_em *= 1.1;
+        n.do_step(0.2, 0.01, &log).unwrap();
+        assert_ne!(n.out().u_vgt, m.out().u_vgt);
     }
 
     #[test]
