@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{dd71e14e-7b76-e80c-6206-cd1b639443ab}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{f160d609-8940-972f-cd1b-ffb2e3f4f259}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -35,12 +35,12 @@
   <TypeDefinitions>
     <SimpleType name="Algorithm">
       <Enumeration>
-        <Item name="STA" value="1" description="Super-twisting algorithm (thesis 5.1-5.2, spec controller.md section 4)"/>
+        <Item name="STA" value="1" description="Super-twisting algorithm (thesis 5.1-5.2, docs/controller.md#sta)"/>
         <Item name="VGSTA" value="2" description="Variable-gain STA (thesis 5.15-5.24)"/>
         <Item name="CESTA" value="3" description="Certainty-equivalence STA with the sign-integral adaptation law (thesis 6.13, MIMO normalised form)"/>
-        <Item name="CESTA_L2" value="4" description="CESTA with the Lyapunov-2 adaptation law (thesis 6.3.1.2, spec CESTA_ALT)"/>
-        <Item name="ISM" value="5" description="Integral sliding mode (spec section 1 ISM formulation)"/>
-        <Item name="ISM_ADAPTIVE" value="6" description="ISM with the adaptive part (thesis 6.44-6.47, spec ISMA)"/>
+        <Item name="CESTA_L2" value="4" description="CESTA with the Lyapunov-2 adaptation law (thesis 6.3.1.2, docs/controller.md#cesta_l2)"/>
+        <Item name="ISM" value="5" description="Integral sliding mode (docs/controller.md#ism-formulation: the thesis (6.40) is degenerate)"/>
+        <Item name="ISM_ADAPTIVE" value="6" description="ISM with the adaptive part (thesis 6.44-6.47, docs/controller.md#ism_adaptive)"/>
         <Item name="PI" value="7" description="Decoupled PI baseline on the same W_c / p_em outputs"/>
       </Enumeration>
     </SimpleType>
@@ -53,7 +53,7 @@
     </SimpleType>
     <SimpleType name="SetpointSource">
       <Enumeration>
-        <Item name="MAP" value="1" description="lambda_O / x_egr set-points from the generated map (spec section 3)"/>
+        <Item name="MAP" value="1" description="lambda_O / x_egr set-points from the generated map (docs/controller.md#set-point-map)"/>
         <Item name="INPUTS" value="2" description="lambda_O / x_egr set-points from the inputs lambda_O_ref_in, x_egr_ref_in"/>
       </Enumeration>
     </SimpleType>
@@ -74,7 +74,7 @@
     <ScalarVariable name="u_delta" valueReference="101" description="Injected fuel per cycle and cylinder (exogenous); clamped to [1, 250] inside" causality="input" variability="continuous">
       <Real unit="mg/cycle" min="0" max="1000" start="120"/>
     </ScalarVariable>
-    <ScalarVariable name="p_im" valueReference="102" description="Measured intake manifold pressure (clamped &gt;= 1.005 p_amb inside, spec section 8.10)" causality="input" variability="continuous">
+    <ScalarVariable name="p_im" valueReference="102" description="Measured intake manifold pressure (clamped &gt;= 1.005 p_amb inside, docs/controller.md#measurement-clamps)" causality="input" variability="continuous">
       <Real unit="Pa" displayUnit="bar" min="1" max="5000000" start="209268.89"/>
     </ScalarVariable>
     <ScalarVariable name="p_em" valueReference="103" description="Measured exhaust manifold pressure (clamped &gt;= 1.001 p_amb inside)" causality="input" variability="continuous">
@@ -107,7 +107,7 @@
     <ScalarVariable name="x_egr_ref" valueReference="203" description="x_egr set-point in use" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="W_c_ref" valueReference="204" description="Prefiltered compressor flow set-point W_c^d (spec section 1 set-point transform)" causality="local" variability="continuous">
+    <ScalarVariable name="W_c_ref" valueReference="204" description="Prefiltered compressor flow set-point W_c^d (docs/controller.md#set-point-transform)" causality="local" variability="continuous">
       <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="p_im_ref" valueReference="205" description="Prefiltered intake pressure set-point p_im^d (Newton on eta_vol)" causality="local" variability="continuous">
@@ -161,7 +161,7 @@
     <ScalarVariable name="algorithm_code" valueReference="362" description="Integer mirror of algorithm (1 STA, 2 VGSTA, 3 CESTA, 4 CESTA_L2, 5 ISM, 6 ISM_ADAPTIVE, 7 PI) for importers without Enumeration support" causality="parameter" variability="fixed">
       <Integer min="1" max="7" start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="discretisation" valueReference="302" description="Discretisation of the sliding-mode terms (spec section 6)" causality="parameter" variability="fixed">
+    <ScalarVariable name="discretisation" valueReference="302" description="Discretisation of the sliding-mode terms (docs/controller.md#discretisation)" causality="parameter" variability="fixed">
       <Enumeration declaredType="Discretisation" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="discretisation_code" valueReference="363" description="Integer mirror of discretisation (1 EULER, 2 BOUNDARY_LAYER, 3 IMPLICIT) for importers without Enumeration support" causality="parameter" variability="fixed">
@@ -179,7 +179,7 @@
     <ScalarVariable name="eps_bl" valueReference="304" description="Boundary-layer width eps in normalised units (sign(s) -&gt; sat(s/eps))" causality="parameter" variability="fixed">
       <Real min="1e-5" max="10" start="0.05"/>
     </ScalarVariable>
-    <ScalarVariable name="tau" valueReference="305" description="Reduced-model turbo time constant tau (spec section 2: constant 0.08 s)" causality="parameter" variability="fixed">
+    <ScalarVariable name="tau" valueReference="305" description="Reduced-model turbo time constant tau (constant 0.08 s, docs/controller.md#reduced-model)" causality="parameter" variability="fixed">
       <Real unit="s" min="0.001" max="10" start="0.08"/>
     </ScalarVariable>
     <ScalarVariable name="tau_f" valueReference="306" description="Set-point prefilter time constant (derivative fed forward)" causality="parameter" variability="fixed">
@@ -320,7 +320,7 @@
     <ScalarVariable name="u_vgt_start" valueReference="345" description="Bumpless start VGT position" causality="parameter" variability="fixed">
       <Real unit="%" min="20" max="100" start="25"/>
     </ScalarVariable>
-    <ScalarVariable name="pem_bracket_min" valueReference="346" description="Lower clamp of the bracket in the p_em^d formula (spec section 1)" causality="parameter" variability="fixed">
+    <ScalarVariable name="pem_bracket_min" valueReference="346" description="Lower clamp of the bracket in the p_em^d formula (docs/controller.md#exhaust-pressure-set-point)" causality="parameter" variability="fixed">
       <Real min="0.001" max="0.99" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="step_n_e" valueReference="347" description="A change of n_e above this in one sample counts as a set-point step (FDI gating)" causality="parameter" variability="fixed">
@@ -383,7 +383,7 @@
     <ScalarVariable name="a" valueReference="608" description="Reduced-model a (thesis 5.11)" causality="local" variability="continuous">
       <Real unit="1/s"/>
     </ScalarVariable>
-    <ScalarVariable name="b" valueReference="609" description="Reduced-model b (corrected, spec section 1)" causality="local" variability="continuous">
+    <ScalarVariable name="b" valueReference="609" description="Reduced-model b (corrected bracket, docs/controller.md#output-dynamics-bracket)" causality="local" variability="continuous">
       <Real unit="1/s"/>
     </ScalarVariable>
     <ScalarVariable name="k1_1" valueReference="610" description="k1 gain of row 1 in use (VGSTA variable gain)" causality="local" variability="continuous">

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{d93d5b63-b642-ee48-c9e7-cd1ac2c1fdcf}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{57009085-8aeb-e7a7-8112-c284ad3a6011}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DieselAirPath" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -77,127 +77,127 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="10" stepSize="0.01"/>
   <ModelVariables>
-    <ScalarVariable name="n_e" valueReference="100" description="Engine speed; saturated to [500, 2000] rpm inside the model (spec §1.1, §4 row 1)" causality="input" variability="continuous">
+    <ScalarVariable name="n_e" valueReference="100" description="Engine speed; saturated to [500, 2000] rpm inside the model (docs/plant-model.md#inputs-and-their-saturation, saturation row 1)" causality="input" variability="continuous">
       <Real unit="rpm" min="500" max="2000" start="1500"/>
     </ScalarVariable>
-    <ScalarVariable name="u_delta" valueReference="101" description="Injected fuel per cycle and cylinder; saturated to [1, 250] (spec §1.1, §4 row 2)" causality="input" variability="continuous">
+    <ScalarVariable name="u_delta" valueReference="101" description="Injected fuel per cycle and cylinder; saturated to [1, 250] (docs/plant-model.md#inputs-and-their-saturation, saturation row 2)" causality="input" variability="continuous">
       <Real unit="mg/cycle" min="1" max="250" start="110"/>
     </ScalarVariable>
-    <ScalarVariable name="u_egr" valueReference="102" description="EGR valve command (0 closed, 100 open), before the dead time tau_degr; saturated to [0, 100] (spec §1.1, §2.6)" causality="input" variability="continuous">
+    <ScalarVariable name="u_egr" valueReference="102" description="EGR valve command (0 closed, 100 open), before the dead time tau_degr; saturated to [0, 100] (docs/plant-model.md#inputs-and-their-saturation, docs/plant-model.md#egr-actuator)" causality="input" variability="continuous">
       <Real unit="%" min="0" max="100" start="80"/>
     </ScalarVariable>
-    <ScalarVariable name="u_vgt" valueReference="103" description="VGT command (0 closed, 100 open), before the dead time tau_dvgt; saturated to [20, 100] (spec §1.1, §2.7)" causality="input" variability="continuous">
+    <ScalarVariable name="u_vgt" valueReference="103" description="VGT command (0 closed, 100 open), before the dead time tau_dvgt; saturated to [20, 100] (docs/plant-model.md#inputs-and-their-saturation, docs/plant-model.md#turbine-and-vgt)" causality="input" variability="continuous">
       <Real unit="%" min="20" max="100" start="75"/>
     </ScalarVariable>
-    <ScalarVariable name="p_im" valueReference="200" description="Intake manifold pressure as measured (true value + sensor bias fault_p_im_bias), state 1 (spec §2.9 D1; thesis eq. 4.1)" causality="output" variability="continuous">
+    <ScalarVariable name="p_im" valueReference="200" description="Intake manifold pressure as measured (true value + sensor bias fault_p_im_bias), state 1 (thesis eq. 4.1, D1 in docs/plant-model.md#state-equations)" causality="output" variability="continuous">
       <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
-    <ScalarVariable name="p_em" valueReference="201" description="Exhaust manifold pressure as measured (true value + fault_p_em_bias), state 2 (spec D2)" causality="output" variability="continuous">
+    <ScalarVariable name="p_em" valueReference="201" description="Exhaust manifold pressure as measured (true value + fault_p_em_bias), state 2 (D2 in docs/plant-model.md#state-equations)" causality="output" variability="continuous">
       <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
-    <ScalarVariable name="W_c" valueReference="202" description="Compressor mass flow as measured (true value + fault_W_c_bias) (spec K5)" causality="output" variability="continuous">
+    <ScalarVariable name="W_c" valueReference="202" description="Compressor mass flow as measured (true value + fault_W_c_bias) (K5 in docs/plant-model.md#compressor)" causality="output" variability="continuous">
       <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
-    <ScalarVariable name="p_im_true" valueReference="203" description="True intake manifold pressure, state 1 (spec D1)" causality="output" variability="continuous">
+    <ScalarVariable name="p_im_true" valueReference="203" description="True intake manifold pressure, state 1 (D1 in docs/plant-model.md#state-equations)" causality="output" variability="continuous">
       <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
-    <ScalarVariable name="p_em_true" valueReference="204" description="True exhaust manifold pressure, state 2 (spec D2)" causality="output" variability="continuous">
+    <ScalarVariable name="p_em_true" valueReference="204" description="True exhaust manifold pressure, state 2 (D2 in docs/plant-model.md#state-equations)" causality="output" variability="continuous">
       <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
-    <ScalarVariable name="W_c_true" valueReference="205" description="True compressor mass flow (spec K5, W_c &gt;= 1e-4)" causality="output" variability="continuous">
+    <ScalarVariable name="W_c_true" valueReference="205" description="True compressor mass flow (W_c &gt;= 1e-4; K5 in docs/plant-model.md#compressor)" causality="output" variability="continuous">
       <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
-    <ScalarVariable name="X_Oim" valueReference="206" description="O2 mass fraction in the intake manifold, state 3 (spec D3)" causality="output" variability="continuous">
+    <ScalarVariable name="X_Oim" valueReference="206" description="O2 mass fraction in the intake manifold, state 3 (D3 in docs/plant-model.md#state-equations)" causality="output" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="X_Oem" valueReference="207" description="O2 mass fraction in the exhaust manifold, state 4 (spec D4)" causality="output" variability="continuous">
+    <ScalarVariable name="X_Oem" valueReference="207" description="O2 mass fraction in the exhaust manifold, state 4 (D4 in docs/plant-model.md#state-equations)" causality="output" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="omega_t" valueReference="208" description="Turbocharger speed, state 5 (spec D5)" causality="output" variability="continuous">
+    <ScalarVariable name="omega_t" valueReference="208" description="Turbocharger speed, state 5 (D5 in docs/plant-model.md#state-equations)" causality="output" variability="continuous">
       <Real unit="rad/s" displayUnit="rpm"/>
     </ScalarVariable>
-    <ScalarVariable name="n_t" valueReference="209" description="Turbocharger speed n_t = 30 omega_t / pi (spec §2.10)" causality="local" variability="continuous">
+    <ScalarVariable name="n_t" valueReference="209" description="Turbocharger speed n_t = 30 omega_t / pi (docs/plant-model.md#auxiliary-outputs)" causality="local" variability="continuous">
       <Real unit="rpm"/>
     </ScalarVariable>
-    <ScalarVariable name="u_egr_act" valueReference="210" description="Effective EGR valve position (spec E1, incl. offset/stuck faults)" causality="output" variability="continuous">
+    <ScalarVariable name="u_egr_act" valueReference="210" description="Effective EGR valve position (incl. offset/stuck faults; E1 in docs/plant-model.md#egr-valve)" causality="output" variability="continuous">
       <Real unit="%"/>
     </ScalarVariable>
-    <ScalarVariable name="u_vgt_act" valueReference="211" description="Effective VGT position, state 8 (spec V1, incl. offset/stuck faults)" causality="output" variability="continuous">
+    <ScalarVariable name="u_vgt_act" valueReference="211" description="Effective VGT position, state 8 (incl. offset/stuck faults; V1 in docs/plant-model.md#turbine-and-vgt)" causality="output" variability="continuous">
       <Real unit="%"/>
     </ScalarVariable>
-    <ScalarVariable name="W_egr" valueReference="212" description="EGR mass flow incl. flow fault and leak (spec E5)" causality="output" variability="continuous">
+    <ScalarVariable name="W_egr" valueReference="212" description="EGR mass flow incl. flow fault and leak (E5 in docs/plant-model.md#egr-valve)" causality="output" variability="continuous">
       <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
-    <ScalarVariable name="W_t" valueReference="213" description="Turbine mass flow incl. flow fault (spec V7)" causality="output" variability="continuous">
+    <ScalarVariable name="W_t" valueReference="213" description="Turbine mass flow incl. flow fault (V7 in docs/plant-model.md#turbine-and-vgt)" causality="output" variability="continuous">
       <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
-    <ScalarVariable name="W_ei" valueReference="214" description="Cylinder gas in-flow (spec C2)" causality="local" variability="continuous">
+    <ScalarVariable name="W_ei" valueReference="214" description="Cylinder gas in-flow (C2 in docs/plant-model.md#cylinder-flows)" causality="local" variability="continuous">
       <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
-    <ScalarVariable name="W_eo" valueReference="215" description="Cylinder gas out-flow W_ei + W_f (spec C4)" causality="local" variability="continuous">
+    <ScalarVariable name="W_eo" valueReference="215" description="Cylinder gas out-flow W_ei + W_f (C4 in docs/plant-model.md#cylinder-flows)" causality="local" variability="continuous">
       <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
-    <ScalarVariable name="W_f" valueReference="216" description="Fuel mass flow (spec C3)" causality="local" variability="continuous">
+    <ScalarVariable name="W_f" valueReference="216" description="Fuel mass flow (C3 in docs/plant-model.md#cylinder-flows)" causality="local" variability="continuous">
       <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
-    <ScalarVariable name="lambda_O" valueReference="217" description="Oxygen/fuel ratio (spec C5)" causality="output" variability="continuous">
+    <ScalarVariable name="lambda_O" valueReference="217" description="Oxygen/fuel ratio (C5 in docs/plant-model.md#cylinder-flows)" causality="output" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="x_egr" valueReference="218" description="EGR fraction W_egr/(W_c + W_egr), &lt;= 0.9 (spec §2.10)" causality="output" variability="continuous">
+    <ScalarVariable name="x_egr" valueReference="218" description="EGR fraction W_egr/(W_c + W_egr), &lt;= 0.9 (docs/plant-model.md#auxiliary-outputs)" causality="output" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="M_e" valueReference="219" description="Engine torque (spec Q4)" causality="output" variability="continuous">
+    <ScalarVariable name="M_e" valueReference="219" description="Engine torque (Q4 in docs/plant-model.md#engine-torque)" causality="output" variability="continuous">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="T_em" valueReference="220" description="Exhaust manifold temperature (spec X1)" causality="output" variability="continuous">
+    <ScalarVariable name="T_em" valueReference="220" description="Exhaust manifold temperature (X1 in docs/plant-model.md#exhaust-pipe-heat-loss)" causality="output" variability="continuous">
       <Real unit="K" displayUnit="degC"/>
     </ScalarVariable>
-    <ScalarVariable name="T_e" valueReference="221" description="Cylinder-out temperature, &lt;= 1500 K (spec T4)" causality="local" variability="continuous">
+    <ScalarVariable name="T_e" valueReference="221" description="Cylinder-out temperature, &lt;= 1500 K (T4 in docs/plant-model.md#cylinder-out-temperature)" causality="local" variability="continuous">
       <Real unit="K" displayUnit="degC"/>
     </ScalarVariable>
-    <ScalarVariable name="T_c" valueReference="222" description="Compressor-out temperature (spec K8)" causality="local" variability="continuous">
+    <ScalarVariable name="T_c" valueReference="222" description="Compressor-out temperature (K8 in docs/plant-model.md#compressor)" causality="local" variability="continuous">
       <Real unit="K" displayUnit="degC"/>
     </ScalarVariable>
-    <ScalarVariable name="T_1" valueReference="223" description="Cylinder temperature at intake valve closing, memory output (spec T7, §3.1)" causality="local" variability="continuous">
+    <ScalarVariable name="T_1" valueReference="223" description="Cylinder temperature at intake valve closing, memory output (T7 in docs/plant-model.md#cylinder-out-temperature; docs/plant-model.md#memory-semantics)" causality="local" variability="continuous">
       <Real unit="K" displayUnit="degC"/>
     </ScalarVariable>
-    <ScalarVariable name="x_r" valueReference="224" description="Residual gas fraction, memory output (spec T6, §3.1)" causality="local" variability="continuous">
+    <ScalarVariable name="x_r" valueReference="224" description="Residual gas fraction, memory output (T6 in docs/plant-model.md#cylinder-out-temperature; docs/plant-model.md#memory-semantics)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="P_c" valueReference="225" description="Compressor power (spec K9)" causality="local" variability="continuous">
+    <ScalarVariable name="P_c" valueReference="225" description="Compressor power (K9 in docs/plant-model.md#compressor)" causality="local" variability="continuous">
       <Real unit="W"/>
     </ScalarVariable>
-    <ScalarVariable name="P_tm" valueReference="226" description="Turbine power times mechanical efficiency (spec V8)" causality="local" variability="continuous">
+    <ScalarVariable name="P_tm" valueReference="226" description="Turbine power times mechanical efficiency (V8 in docs/plant-model.md#turbine-and-vgt)" causality="local" variability="continuous">
       <Real unit="W"/>
     </ScalarVariable>
-    <ScalarVariable name="eta_c" valueReference="227" description="Compressor efficiency, &gt;= 0.2 (spec K7)" causality="local" variability="continuous">
+    <ScalarVariable name="eta_c" valueReference="227" description="Compressor efficiency, &gt;= 0.2 (K7 in docs/plant-model.md#compressor)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="eta_tm" valueReference="228" description="Turbine mechanical efficiency in [0.2, 1] (spec V5)" causality="local" variability="continuous">
+    <ScalarVariable name="eta_tm" valueReference="228" description="Turbine mechanical efficiency in [0.2, 1] (V5 in docs/plant-model.md#turbine-and-vgt)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="eta_vol" valueReference="229" description="Volumetric efficiency (spec C1)" causality="local" variability="continuous">
+    <ScalarVariable name="eta_vol" valueReference="229" description="Volumetric efficiency (C1 in docs/plant-model.md#cylinder-flows)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="BSR" valueReference="230" description="Blade speed ratio in [0, 2 BSR_opt] (spec V3)" causality="local" variability="continuous">
+    <ScalarVariable name="BSR" valueReference="230" description="Blade speed ratio in [0, 2 BSR_opt] (V3 in docs/plant-model.md#turbine-and-vgt)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="Pi_c" valueReference="231" description="Compressor pressure ratio, &gt;= 1 (spec K1)" causality="local" variability="continuous">
+    <ScalarVariable name="Pi_c" valueReference="231" description="Compressor pressure ratio, &gt;= 1 (K1 in docs/plant-model.md#compressor)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="Pi_t" valueReference="232" description="Turbine pressure ratio, &lt;= 0.9999 (spec V2)" causality="local" variability="continuous">
+    <ScalarVariable name="Pi_t" valueReference="232" description="Turbine pressure ratio, &lt;= 0.9999 (V2 in docs/plant-model.md#turbine-and-vgt)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="n_e_sat" valueReference="233" description="Engine speed after the input saturation [500, 2000] (spec §4 row 1)" causality="local" variability="continuous">
+    <ScalarVariable name="n_e_sat" valueReference="233" description="Engine speed after the input saturation [500, 2000] (docs/plant-model.md#saturations, row 1)" causality="local" variability="continuous">
       <Real unit="rpm"/>
     </ScalarVariable>
-    <ScalarVariable name="u_delta_sat" valueReference="234" description="Injected fuel after the input saturation [1, 250] (spec §4 row 2)" causality="local" variability="continuous">
+    <ScalarVariable name="u_delta_sat" valueReference="234" description="Injected fuel after the input saturation [1, 250] (docs/plant-model.md#saturations, row 2)" causality="local" variability="continuous">
       <Real unit="mg/cycle"/>
     </ScalarVariable>
-    <ScalarVariable name="u_egr_sat" valueReference="235" description="EGR command after the input saturation [0, 100] (spec §4 row 3)" causality="local" variability="continuous">
+    <ScalarVariable name="u_egr_sat" valueReference="235" description="EGR command after the input saturation [0, 100] (docs/plant-model.md#saturations, row 3)" causality="local" variability="continuous">
       <Real unit="%"/>
     </ScalarVariable>
-    <ScalarVariable name="u_vgt_sat" valueReference="236" description="VGT command after the input saturation [20, 100] (spec §4 row 4)" causality="local" variability="continuous">
+    <ScalarVariable name="u_vgt_sat" valueReference="236" description="VGT command after the input saturation [20, 100] (docs/plant-model.md#saturations, row 4)" causality="local" variability="continuous">
       <Real unit="%"/>
     </ScalarVariable>
     <ScalarVariable name="c_pa" valueReference="300" description="Specific heat of air at constant pressure, c_pa [J/(kg K)]" causality="parameter" variability="fixed">
@@ -215,7 +215,7 @@
     <ScalarVariable name="c_va" valueReference="304" description="Specific heat of air at constant volume, c_va [J/(kg K)]" causality="parameter" variability="fixed">
       <Real unit="J/(kg.K)" min="362" max="1448" start="724"/>
     </ScalarVariable>
-    <ScalarVariable name="c_ve" valueReference="305" description="Specific heat of exhaust gas at constant volume (not used by any equation, spec §1.5), c_ve [J/(kg K)]" causality="parameter" variability="fixed">
+    <ScalarVariable name="c_ve" valueReference="305" description="Specific heat of exhaust gas at constant volume (not used by any equation, docs/plant-model.md#parameters), c_ve [J/(kg K)]" causality="parameter" variability="fixed">
       <Real unit="J/(kg.K)" min="523" max="2092" start="1046"/>
     </ScalarVariable>
     <ScalarVariable name="gamma_a" valueReference="306" description="Specific heat ratio of air, γ_a [-]" causality="parameter" variability="fixed">
@@ -263,7 +263,7 @@
     <ScalarVariable name="n_cyl" valueReference="320" description="Number of cylinders, n_cyl [-]" causality="parameter" variability="fixed">
       <Real min="1" max="16" start="6"/>
     </ScalarVariable>
-    <ScalarVariable name="T_w" valueReference="321" description="Exhaust pipe wall temperature (spec §2.3, §8), T_w [K]" causality="parameter" variability="fixed">
+    <ScalarVariable name="T_w" valueReference="321" description="Exhaust pipe wall temperature (docs/plant-model.md#exhaust-pipe-heat-loss, docs/plant-model.md#differences-from-the-thesis), T_w [K]" causality="parameter" variability="fixed">
       <Real unit="K" displayUnit="degC" min="223.15" max="773.15" start="298.4636219512196"/>
     </ScalarVariable>
     <ScalarVariable name="d_pipe" valueReference="322" description="Exhaust pipe diameter, d_pipe [m]" causality="parameter" variability="fixed">
@@ -359,7 +359,7 @@
     <ScalarVariable name="uInit_egr" valueReference="352" description="Initial EGR actuator position / delay output, uInit_egr [%]" causality="parameter" variability="fixed">
       <Real unit="%" min="0" max="100" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="PI_egropt" valueReference="353" description="EGR pressure ratio at optimum flow (tuned parameter, spec §8), Π_egropt [-]" causality="parameter" variability="fixed">
+    <ScalarVariable name="PI_egropt" valueReference="353" description="EGR pressure ratio at optimum flow (tuned parameter, docs/plant-model.md#differences-from-the-thesis), Π_egropt [-]" causality="parameter" variability="fixed">
       <Real min="0.05" max="0.95" start="0.6500040483261396"/>
     </ScalarVariable>
     <ScalarVariable name="A_vgtmax" valueReference="354" description="Maximum VGT effective area, A_vgtmax [m^2]" causality="parameter" variability="fixed">
@@ -380,7 +380,7 @@
     <ScalarVariable name="c_mVec[3]" valueReference="359" description="Turbine efficiency curvature law c_m = c_m1 (ω_t - c_m2)^c_m3, [c_m1, c_m2, c_m3] [-, rad/s, -] — element 3" causality="parameter" variability="fixed">
       <Real min="0.0010000098744565608" max="0.10000098744565608" start="0.010000098744565608"/>
     </ScalarVariable>
-    <ScalarVariable name="w_tlin" valueReference="360" description="Turbo speed below which c_m is linear (spec §2.7 V4), w_tlin [rad/s]" causality="parameter" variability="fixed">
+    <ScalarVariable name="w_tlin" valueReference="360" description="Turbo speed below which c_m is linear (V4 in docs/plant-model.md#turbine-and-vgt), w_tlin [rad/s]" causality="parameter" variability="fixed">
       <Real unit="rad/s" displayUnit="rpm" min="2769.3" max="27969.012935924584" start="2796.9012935924584"/>
     </ScalarVariable>
     <ScalarVariable name="c_mlin" valueReference="361" description="c_m at w_tlin (linear branch), c_mlin [-]" causality="parameter" variability="fixed">
@@ -506,19 +506,19 @@
     <ScalarVariable name="fault_W_c_bias_time" valueReference="417" description="Onset time of fault_W_c_bias" causality="parameter" variability="tunable">
       <Real unit="s" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="h_max" valueReference="500" description="Internal fixed RK4 step (spec §5.4); sub-steps are also cut at dead-time switching instants and fault onsets. Allowed (0, 5 ms]; above 2 ms a warning" causality="parameter" variability="fixed">
+    <ScalarVariable name="h_max" valueReference="500" description="Internal fixed RK4 step (docs/plant-model.md#integration); sub-steps are also cut at dead-time switching instants and fault onsets. Allowed (0, 5 ms]; above 2 ms a warning" causality="parameter" variability="fixed">
       <Real unit="s" min="1e-6" max="0.005" start="0.001"/>
     </ScalarVariable>
-    <ScalarVariable name="egr_actuator_dynamics" valueReference="501" description="EGR actuator dead time and lags on (Simulink control.u_egract, spec §2.5 E1); off: the saturated command acts directly" causality="parameter" variability="fixed">
+    <ScalarVariable name="egr_actuator_dynamics" valueReference="501" description="EGR actuator dead time and lags on (Simulink control.u_egract; docs/plant-model.md#egr-actuator); off: the saturated command acts directly" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="vgt_actuator_dynamics" valueReference="502" description="VGT actuator dead time and lag on (Simulink control.u_vgtact, spec §2.7 V1); off: the saturated command acts directly" causality="parameter" variability="fixed">
+    <ScalarVariable name="vgt_actuator_dynamics" valueReference="502" description="VGT actuator dead time and lag on (Simulink control.u_vgtact; docs/plant-model.md#turbine-and-vgt); off: the saturated command acts directly" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="init_steady_state" valueReference="503" description="Start at the steady state of the initial inputs (spec §3.4 steady_state); false: the Simulink initial conditions (spec §1.2)" causality="parameter" variability="fixed">
+    <ScalarVariable name="init_steady_state" valueReference="503" description="Start at the steady state of the initial inputs (docs/plant-model.md#initialisation); false: the Simulink initial conditions (docs/plant-model.md#states)" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="converged_loop" valueReference="504" description="Solve the cylinder-temperature loop at every evaluation (spec §3.1 option; not Simulink-exact); default false = one iteration with memory" causality="parameter" variability="fixed">
+    <ScalarVariable name="converged_loop" valueReference="504" description="Solve the cylinder-temperature loop at every evaluation (docs/plant-model.md#cylinder-out-temperature; not Simulink-exact); default false = one iteration with memory" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
     <ScalarVariable name="solver" valueReference="505" description="Time integration: RK4 (fixed step h_max, Simulink memory semantics, default) or ADAPTIVE (error-controlled Rosenbrock-W ROS34PW2, cylinder loop converged, relative tolerance of fmi2SetupExperiment else rel_tol)" causality="parameter" variability="fixed">
@@ -530,28 +530,28 @@
     <ScalarVariable name="rel_tol" valueReference="506" description="Relative tolerance of the ADAPTIVE solver when fmi2SetupExperiment defines none (absolute tolerances rel_tol times the typical size of each state: 1e5 Pa, 0.2, 1e4 rad/s, 100 %)" causality="parameter" variability="fixed">
       <Real min="1e-12" max="0.01" start="1e-6"/>
     </ScalarVariable>
-    <ScalarVariable name="u_egr1" valueReference="600" description="EGR actuator lag state 1, state 6 (spec §2.6)" causality="local" variability="continuous">
+    <ScalarVariable name="u_egr1" valueReference="600" description="EGR actuator lag state 1, state 6 (docs/plant-model.md#egr-actuator)" causality="local" variability="continuous">
       <Real unit="%"/>
     </ScalarVariable>
-    <ScalarVariable name="u_egr2" valueReference="601" description="EGR actuator lag state 2, state 7 (spec §2.6)" causality="local" variability="continuous">
+    <ScalarVariable name="u_egr2" valueReference="601" description="EGR actuator lag state 2, state 7 (docs/plant-model.md#egr-actuator)" causality="local" variability="continuous">
       <Real unit="%"/>
     </ScalarVariable>
-    <ScalarVariable name="f_egr" valueReference="602" description="EGR effective area ratio (spec E2)" causality="local" variability="continuous">
+    <ScalarVariable name="f_egr" valueReference="602" description="EGR effective area ratio (E2 in docs/plant-model.md#egr-valve)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="Psi_egr" valueReference="603" description="EGR pressure-ratio function (spec E4)" causality="local" variability="continuous">
+    <ScalarVariable name="Psi_egr" valueReference="603" description="EGR pressure-ratio function (E4 in docs/plant-model.md#egr-valve)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="f_vgt" valueReference="604" description="VGT effective area ratio (spec V6)" causality="local" variability="continuous">
+    <ScalarVariable name="f_vgt" valueReference="604" description="VGT effective area ratio (V6 in docs/plant-model.md#turbine-and-vgt)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="Phi_c" valueReference="605" description="Compressor flow coefficient (spec K4)" causality="local" variability="continuous">
+    <ScalarVariable name="Phi_c" valueReference="605" description="Compressor flow coefficient (K4 in docs/plant-model.md#compressor)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="c_m" valueReference="606" description="Turbine efficiency curvature (spec V4)" causality="local" variability="continuous">
+    <ScalarVariable name="c_m" valueReference="606" description="Turbine efficiency curvature (V4 in docs/plant-model.md#turbine-and-vgt)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="X_Oe" valueReference="607" description="Cylinder-out O2 mass fraction (spec C6)" causality="local" variability="continuous">
+    <ScalarVariable name="X_Oe" valueReference="607" description="Cylinder-out O2 mass fraction (C6 in docs/plant-model.md#cylinder-flows)" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
     <ScalarVariable name="rhs_evaluations" valueReference="608" description="Right-hand-side evaluations made by fmi2DoStep since initialization (solver work: 4 per internal RK4 step; the ADAPTIVE stages and Jacobians)" causality="local" variability="discrete">

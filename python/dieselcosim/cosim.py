@@ -1,5 +1,6 @@
 """Closed-loop co-simulation of DieselAirPath.fmu and AirPathFTC.fmu with fmpy, the thesis's
-drive profile and fault scenarios (spec controller.md §4), and the metrics of spec §5.
+drive profile and fault scenarios (docs/controller.md#evaluation-scenarios), and the metrics of
+docs/controller.md#evaluation-metrics.
 
     from dieselcosim import closed_loop, metrics, run_metrics
     r = closed_loop("CESTA_L2", "F1")
@@ -39,10 +40,10 @@ import numpy as np
 from .fmu import Fmu, fmu_path
 from .profiles import THESIS_SEGMENTS, DriveProfile, FastCycle
 
-#: Drive profile of spec §4: (duration [s], n_e [rpm], u_delta [mg/cycle]) segments.
+#: Drive profile of docs/controller.md#evaluation-scenarios: (duration [s], n_e [rpm], u_delta [mg/cycle]) segments.
 DRIVE_PROFILE = list(THESIS_SEGMENTS)
 
-#: Fault scenarios of spec §4 as plant parameters, with (actuator, onset, injected value) for
+#: Fault scenarios of docs/controller.md#evaluation-scenarios as plant parameters, with (actuator, onset, injected value) for
 #: the estimate checks; the leak is ("leak", onset, kg/s).
 SCENARIOS = {
     "F0": ({}, []),

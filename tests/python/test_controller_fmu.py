@@ -1,5 +1,5 @@
 """AirPathFTC.fmu: conformance and, in closed loop with DieselAirPath.fmu under fmpy
-co-simulation (10 ms), the acceptance criteria of issue #3 (spec controller.md §7)."""
+co-simulation (10 ms), the acceptance criteria of issue #3 (docs/controller.md#acceptance-criteria)."""
 
 import numpy as np
 import pytest
@@ -111,7 +111,7 @@ def test_every_algorithm_runs_every_scenario_without_nan_deadlock_or_windup(clos
     assert m["finite"], "NaN/Inf in a signal"
     assert np.all((r["u_egr"] >= 0.0) & (r["u_egr"] <= 100.0))
     assert np.all((r["u_vgt"] >= 20.0) & (r["u_vgt"] <= 100.0))
-    # Dead-lock (spec §7, F2): both actuators saturated together must end by the next set-point
+    # Dead-lock (docs/controller.md#acceptance-criteria, F2): both actuators saturated together must end by the next set-point
     # step (+5 s to settle), or, in the last segment, before the end of the run.
     both = np.append(r["sat_egr"] & r["sat_vgt"], False)
     t = np.append(r["t"], r["t"][-1] + r["dt"])
@@ -124,7 +124,7 @@ def test_every_algorithm_runs_every_scenario_without_nan_deadlock_or_windup(clos
         limit = later[0] + 5.0 if len(later) else r["t"][-1]
         assert e0 <= limit, f"both actuators saturated from {s0:.2f} s to {e0:.2f} s (dead-lock)"
     # Wind-up: at the end of the last segment the loop is back near its set-points (W_c looser:
-    # under the F4 leak at 1200 rpm the EGR is closed and W_c cannot be fully tracked, spec §5).
+    # under the F4 leak at 1200 rpm the EGR is closed and W_c cannot be fully tracked, docs/controller.md#leak-estimator).
     last = r["t"] >= r["segments"][-1] + 15.0
     assert np.median(np.abs(r["p_em"][last] - r["p_em_ref"][last]) / r["p_em_ref"][last]) < 0.05
     assert np.median(np.abs(r["W_c"][last] - r["W_c_ref"][last]) / r["W_c_ref"][last]) < 0.12

@@ -1,5 +1,5 @@
 """DieselAirPath.fmu through fmpy (and libcosimpy): standard conformance, the published step
-tests of spec §6.1, fault injection, FMU state, independence of instances."""
+tests of docs/plant-model.md#published-vgt-step-tests, fault injection, FMU state, independence of instances."""
 
 import pathlib
 import subprocess
@@ -104,7 +104,7 @@ def step_runs(plant_fmu):
 
 
 @pytest.mark.parametrize("case", [0, 1])
-def test_published_step_tests_reproduce_spec_6_1(step_runs, case):
+def test_published_step_tests_reproduce_the_published_checkpoints(step_runs, case):
     r = step_runs[case]
     ref = WC_CASE1 if case == 0 else WC_CASE2
     for t, w in zip(CHECK_T, ref):

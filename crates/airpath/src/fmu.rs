@@ -51,7 +51,7 @@ pub struct DieselAirPath {
 }
 
 impl DieselAirPath {
-    /// Sets one raw input; a finite value outside the saturation range of spec §4 is accepted
+    /// Sets one raw input; a finite value outside the saturation range (docs/plant-model.md#saturations) is accepted
     /// and saturated inside the model, with a warning the first time.
     fn set_input(&mut self, i: usize, v: f64) -> SetResult {
         let mut u = self.plant.inputs;
@@ -71,7 +71,7 @@ impl DieselAirPath {
         if (v < lo || v > hi) && !self.warned[i] {
             self.warned[i] = true;
             return Ok(Some(format!(
-                "input {} = {v} is outside [{lo}, {hi}] and is saturated, as in the model (spec §4); warned once",
+                "input {} = {v} is outside [{lo}, {hi}] and is saturated, as in the model; warned once",
                 INPUT_NAMES[i]
             )));
         }
@@ -185,7 +185,7 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
         Some(INPUT_LIMITS[0]),
         |m| m.plant.inputs.n_e,
         |m, v| m.set_input(0, v),
-        "Engine speed; saturated to [500, 2000] rpm inside the model (spec §1.1, §4 row 1)",
+        "Engine speed; saturated to [500, 2000] rpm inside the model (docs/plant-model.md#inputs-and-their-saturation, saturation row 1)",
     ),
     Var::input(
         101,
@@ -194,7 +194,7 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
         Some(INPUT_LIMITS[1]),
         |m| m.plant.inputs.u_delta,
         |m, v| m.set_input(1, v),
-        "Injected fuel per cycle and cylinder; saturated to [1, 250] (spec §1.1, §4 row 2)",
+        "Injected fuel per cycle and cylinder; saturated to [1, 250] (docs/plant-model.md#inputs-and-their-saturation, saturation row 2)",
     ),
     Var::input(
         102,
@@ -203,7 +203,7 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
         Some(INPUT_LIMITS[2]),
         |m| m.plant.inputs.u_egr,
         |m, v| m.set_input(2, v),
-        "EGR valve command (0 closed, 100 open), before the dead time tau_degr; saturated to [0, 100] (spec §1.1, §2.6)",
+        "EGR valve command (0 closed, 100 open), before the dead time tau_degr; saturated to [0, 100] (docs/plant-model.md#inputs-and-their-saturation, docs/plant-model.md#egr-actuator)",
     ),
     Var::input(
         103,
@@ -212,14 +212,14 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
         Some(INPUT_LIMITS[3]),
         |m| m.plant.inputs.u_vgt,
         |m, v| m.set_input(3, v),
-        "VGT command (0 closed, 100 open), before the dead time tau_dvgt; saturated to [20, 100] (spec §1.1, §2.7)",
+        "VGT command (0 closed, 100 open), before the dead time tau_dvgt; saturated to [20, 100] (docs/plant-model.md#inputs-and-their-saturation, docs/plant-model.md#turbine-and-vgt)",
     ),
     Var::output(
         200,
         "p_im",
         Some("Pa"),
         |m: &DieselAirPath| m.meas.p_im,
-        "Intake manifold pressure as measured (true value + sensor bias fault_p_im_bias), state 1 (spec §2.9 D1; thesis eq. 4.1)",
+        "Intake manifold pressure as measured (true value + sensor bias fault_p_im_bias), state 1 (thesis eq. 4.1, D1 in docs/plant-model.md#state-equations)",
     )
     .depends_on(&[]),
     Var::output(
@@ -227,7 +227,7 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
         "p_em",
         Some("Pa"),
         |m: &DieselAirPath| m.meas.p_em,
-        "Exhaust manifold pressure as measured (true value + fault_p_em_bias), state 2 (spec D2)",
+        "Exhaust manifold pressure as measured (true value + fault_p_em_bias), state 2 (D2 in docs/plant-model.md#state-equations)",
     )
     .depends_on(&[]),
     Var::output(
@@ -235,28 +235,28 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
         "W_c",
         Some("kg/s"),
         |m: &DieselAirPath| m.meas.W_c,
-        "Compressor mass flow as measured (true value + fault_W_c_bias) (spec K5)",
+        "Compressor mass flow as measured (true value + fault_W_c_bias) (K5 in docs/plant-model.md#compressor)",
     )
     .depends_on(&[]),
-    Var::output(203, "p_im_true", Some("Pa"), |m: &DieselAirPath| m.out.p_im, "True intake manifold pressure, state 1 (spec D1)")
+    Var::output(203, "p_im_true", Some("Pa"), |m: &DieselAirPath| m.out.p_im, "True intake manifold pressure, state 1 (D1 in docs/plant-model.md#state-equations)")
     .depends_on(&[]),
-    Var::output(204, "p_em_true", Some("Pa"), |m: &DieselAirPath| m.out.p_em, "True exhaust manifold pressure, state 2 (spec D2)")
+    Var::output(204, "p_em_true", Some("Pa"), |m: &DieselAirPath| m.out.p_em, "True exhaust manifold pressure, state 2 (D2 in docs/plant-model.md#state-equations)")
     .depends_on(&[]),
-    Var::output(205, "W_c_true", Some("kg/s"), |m: &DieselAirPath| m.out.W_c, "True compressor mass flow (spec K5, W_c >= 1e-4)")
+    Var::output(205, "W_c_true", Some("kg/s"), |m: &DieselAirPath| m.out.W_c, "True compressor mass flow (W_c >= 1e-4; K5 in docs/plant-model.md#compressor)")
     .depends_on(&[]),
-    Var::output(206, "X_Oim", None, |m: &DieselAirPath| m.out.X_Oim, "O2 mass fraction in the intake manifold, state 3 (spec D3)")
+    Var::output(206, "X_Oim", None, |m: &DieselAirPath| m.out.X_Oim, "O2 mass fraction in the intake manifold, state 3 (D3 in docs/plant-model.md#state-equations)")
     .depends_on(&[]),
-    Var::output(207, "X_Oem", None, |m: &DieselAirPath| m.out.X_Oem, "O2 mass fraction in the exhaust manifold, state 4 (spec D4)")
+    Var::output(207, "X_Oem", None, |m: &DieselAirPath| m.out.X_Oem, "O2 mass fraction in the exhaust manifold, state 4 (D4 in docs/plant-model.md#state-equations)")
     .depends_on(&[]),
-    Var::output(208, "omega_t", Some("rad/s"), |m: &DieselAirPath| m.out.omega_t, "Turbocharger speed, state 5 (spec D5)")
+    Var::output(208, "omega_t", Some("rad/s"), |m: &DieselAirPath| m.out.omega_t, "Turbocharger speed, state 5 (D5 in docs/plant-model.md#state-equations)")
     .depends_on(&[]),
-    Var::local(209, "n_t", Some("rpm"), |m| m.out.n_t, "Turbocharger speed n_t = 30 omega_t / pi (spec §2.10)"),
+    Var::local(209, "n_t", Some("rpm"), |m| m.out.n_t, "Turbocharger speed n_t = 30 omega_t / pi (docs/plant-model.md#auxiliary-outputs)"),
     Var::output(
         210,
         "u_egr_act",
         Some("%"),
         |m: &DieselAirPath| m.out.u_egr_act,
-        "Effective EGR valve position (spec E1, incl. offset/stuck faults)",
+        "Effective EGR valve position (incl. offset/stuck faults; E1 in docs/plant-model.md#egr-valve)",
     )
     .depends_on(&["u_egr"]),
     Var::output(
@@ -264,69 +264,69 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
         "u_vgt_act",
         Some("%"),
         |m: &DieselAirPath| m.out.u_vgt_act,
-        "Effective VGT position, state 8 (spec V1, incl. offset/stuck faults)",
+        "Effective VGT position, state 8 (incl. offset/stuck faults; V1 in docs/plant-model.md#turbine-and-vgt)",
     )
     .depends_on(&["u_vgt"]),
-    Var::output(212, "W_egr", Some("kg/s"), |m: &DieselAirPath| m.out.W_egr, "EGR mass flow incl. flow fault and leak (spec E5)")
+    Var::output(212, "W_egr", Some("kg/s"), |m: &DieselAirPath| m.out.W_egr, "EGR mass flow incl. flow fault and leak (E5 in docs/plant-model.md#egr-valve)")
     .depends_on(EGR_FLOW),
-    Var::output(213, "W_t", Some("kg/s"), |m: &DieselAirPath| m.out.W_t, "Turbine mass flow incl. flow fault (spec V7)")
+    Var::output(213, "W_t", Some("kg/s"), |m: &DieselAirPath| m.out.W_t, "Turbine mass flow incl. flow fault (V7 in docs/plant-model.md#turbine-and-vgt)")
     .depends_on(TURBINE_FLOW),
-    Var::local(214, "W_ei", Some("kg/s"), |m| m.out.W_ei, "Cylinder gas in-flow (spec C2)"),
-    Var::local(215, "W_eo", Some("kg/s"), |m| m.out.W_eo, "Cylinder gas out-flow W_ei + W_f (spec C4)"),
-    Var::local(216, "W_f", Some("kg/s"), |m| m.out.W_f, "Fuel mass flow (spec C3)"),
-    Var::output(217, "lambda_O", None, |m: &DieselAirPath| m.out.lambda_O, "Oxygen/fuel ratio (spec C5)")
+    Var::local(214, "W_ei", Some("kg/s"), |m| m.out.W_ei, "Cylinder gas in-flow (C2 in docs/plant-model.md#cylinder-flows)"),
+    Var::local(215, "W_eo", Some("kg/s"), |m| m.out.W_eo, "Cylinder gas out-flow W_ei + W_f (C4 in docs/plant-model.md#cylinder-flows)"),
+    Var::local(216, "W_f", Some("kg/s"), |m| m.out.W_f, "Fuel mass flow (C3 in docs/plant-model.md#cylinder-flows)"),
+    Var::output(217, "lambda_O", None, |m: &DieselAirPath| m.out.lambda_O, "Oxygen/fuel ratio (C5 in docs/plant-model.md#cylinder-flows)")
     .depends_on(OPERATING_POINT),
-    Var::output(218, "x_egr", None, |m: &DieselAirPath| m.out.x_egr, "EGR fraction W_egr/(W_c + W_egr), <= 0.9 (spec §2.10)")
+    Var::output(218, "x_egr", None, |m: &DieselAirPath| m.out.x_egr, "EGR fraction W_egr/(W_c + W_egr), <= 0.9 (docs/plant-model.md#auxiliary-outputs)")
     .depends_on(EGR_FLOW),
-    Var::output(219, "M_e", Some("N.m"), |m: &DieselAirPath| m.out.M_e, "Engine torque (spec Q4)")
+    Var::output(219, "M_e", Some("N.m"), |m: &DieselAirPath| m.out.M_e, "Engine torque (Q4 in docs/plant-model.md#engine-torque)")
     .depends_on(OPERATING_POINT),
-    Var::output(220, "T_em", Some("K"), |m: &DieselAirPath| m.out.T_em, "Exhaust manifold temperature (spec X1)")
+    Var::output(220, "T_em", Some("K"), |m: &DieselAirPath| m.out.T_em, "Exhaust manifold temperature (X1 in docs/plant-model.md#exhaust-pipe-heat-loss)")
     .depends_on(OPERATING_POINT),
-    Var::local(221, "T_e", Some("K"), |m| m.out.T_e, "Cylinder-out temperature, <= 1500 K (spec T4)"),
-    Var::local(222, "T_c", Some("K"), |m| m.out.T_c, "Compressor-out temperature (spec K8)"),
+    Var::local(221, "T_e", Some("K"), |m| m.out.T_e, "Cylinder-out temperature, <= 1500 K (T4 in docs/plant-model.md#cylinder-out-temperature)"),
+    Var::local(222, "T_c", Some("K"), |m| m.out.T_c, "Compressor-out temperature (K8 in docs/plant-model.md#compressor)"),
     Var::local(
         223,
         "T_1",
         Some("K"),
         |m| m.out.T_1,
-        "Cylinder temperature at intake valve closing, memory output (spec T7, §3.1)",
+        "Cylinder temperature at intake valve closing, memory output (T7 in docs/plant-model.md#cylinder-out-temperature; docs/plant-model.md#memory-semantics)",
     ),
-    Var::local(224, "x_r", None, |m| m.out.x_r, "Residual gas fraction, memory output (spec T6, §3.1)"),
-    Var::local(225, "P_c", Some("W"), |m| m.out.P_c, "Compressor power (spec K9)"),
-    Var::local(226, "P_tm", Some("W"), |m| m.out.P_tm, "Turbine power times mechanical efficiency (spec V8)"),
-    Var::local(227, "eta_c", None, |m| m.out.eta_c, "Compressor efficiency, >= 0.2 (spec K7)"),
-    Var::local(228, "eta_tm", None, |m| m.out.eta_tm, "Turbine mechanical efficiency in [0.2, 1] (spec V5)"),
-    Var::local(229, "eta_vol", None, |m| m.out.eta_vol, "Volumetric efficiency (spec C1)"),
-    Var::local(230, "BSR", None, |m| m.out.BSR, "Blade speed ratio in [0, 2 BSR_opt] (spec V3)"),
-    Var::local(231, "Pi_c", None, |m| m.out.Pi_c, "Compressor pressure ratio, >= 1 (spec K1)"),
-    Var::local(232, "Pi_t", None, |m| m.out.Pi_t, "Turbine pressure ratio, <= 0.9999 (spec V2)"),
+    Var::local(224, "x_r", None, |m| m.out.x_r, "Residual gas fraction, memory output (T6 in docs/plant-model.md#cylinder-out-temperature; docs/plant-model.md#memory-semantics)"),
+    Var::local(225, "P_c", Some("W"), |m| m.out.P_c, "Compressor power (K9 in docs/plant-model.md#compressor)"),
+    Var::local(226, "P_tm", Some("W"), |m| m.out.P_tm, "Turbine power times mechanical efficiency (V8 in docs/plant-model.md#turbine-and-vgt)"),
+    Var::local(227, "eta_c", None, |m| m.out.eta_c, "Compressor efficiency, >= 0.2 (K7 in docs/plant-model.md#compressor)"),
+    Var::local(228, "eta_tm", None, |m| m.out.eta_tm, "Turbine mechanical efficiency in [0.2, 1] (V5 in docs/plant-model.md#turbine-and-vgt)"),
+    Var::local(229, "eta_vol", None, |m| m.out.eta_vol, "Volumetric efficiency (C1 in docs/plant-model.md#cylinder-flows)"),
+    Var::local(230, "BSR", None, |m| m.out.BSR, "Blade speed ratio in [0, 2 BSR_opt] (V3 in docs/plant-model.md#turbine-and-vgt)"),
+    Var::local(231, "Pi_c", None, |m| m.out.Pi_c, "Compressor pressure ratio, >= 1 (K1 in docs/plant-model.md#compressor)"),
+    Var::local(232, "Pi_t", None, |m| m.out.Pi_t, "Turbine pressure ratio, <= 0.9999 (V2 in docs/plant-model.md#turbine-and-vgt)"),
     Var::local(
         233,
         "n_e_sat",
         Some("rpm"),
         |m| m.out.n_e,
-        "Engine speed after the input saturation [500, 2000] (spec §4 row 1)",
+        "Engine speed after the input saturation [500, 2000] (docs/plant-model.md#saturations, row 1)",
     ),
     Var::local(
         234,
         "u_delta_sat",
         Some("mg/cycle"),
         |m| m.out.u_delta,
-        "Injected fuel after the input saturation [1, 250] (spec §4 row 2)",
+        "Injected fuel after the input saturation [1, 250] (docs/plant-model.md#saturations, row 2)",
     ),
     Var::local(
         235,
         "u_egr_sat",
         Some("%"),
         |m| m.out.u_egr,
-        "EGR command after the input saturation [0, 100] (spec §4 row 3)",
+        "EGR command after the input saturation [0, 100] (docs/plant-model.md#saturations, row 3)",
     ),
     Var::local(
         236,
         "u_vgt_sat",
         Some("%"),
         |m| m.out.u_vgt,
-        "VGT command after the input saturation [20, 100] (spec §4 row 4)",
+        "VGT command after the input saturation [20, 100] (docs/plant-model.md#saturations, row 4)",
     ),
 ];
 
@@ -418,31 +418,31 @@ static FAULTS_AND_OPTIONS: &[Var<DieselAirPath>] = &[
             m.initialized = false;
             Ok(None)
         },
-        "Internal fixed RK4 step (spec §5.4); sub-steps are also cut at dead-time switching instants and fault onsets. Allowed (0, 5 ms]; above 2 ms a warning",
+        "Internal fixed RK4 step (docs/plant-model.md#integration); sub-steps are also cut at dead-time switching instants and fault onsets. Allowed (0, 5 ms]; above 2 ms a warning",
     ),
     flag!(
         501,
         "egr_actuator_dynamics",
         [modes.egr_actuator_dynamics],
-        "EGR actuator dead time and lags on (Simulink control.u_egract, spec §2.5 E1); off: the saturated command acts directly"
+        "EGR actuator dead time and lags on (Simulink control.u_egract; docs/plant-model.md#egr-actuator); off: the saturated command acts directly"
     ),
     flag!(
         502,
         "vgt_actuator_dynamics",
         [modes.vgt_actuator_dynamics],
-        "VGT actuator dead time and lag on (Simulink control.u_vgtact, spec §2.7 V1); off: the saturated command acts directly"
+        "VGT actuator dead time and lag on (Simulink control.u_vgtact; docs/plant-model.md#turbine-and-vgt); off: the saturated command acts directly"
     ),
     flag!(
         503,
         "init_steady_state",
         [init_steady_state],
-        "Start at the steady state of the initial inputs (spec §3.4 steady_state); false: the Simulink initial conditions (spec §1.2)"
+        "Start at the steady state of the initial inputs (docs/plant-model.md#initialisation); false: the Simulink initial conditions (docs/plant-model.md#states)"
     ),
     flag!(
         504,
         "converged_loop",
         [modes.converged_loop],
-        "Solve the cylinder-temperature loop at every evaluation (spec §3.1 option; not Simulink-exact); default false = one iteration with memory"
+        "Solve the cylinder-temperature loop at every evaluation (docs/plant-model.md#cylinder-out-temperature; not Simulink-exact); default false = one iteration with memory"
     ),
 ];
 
@@ -464,14 +464,14 @@ static OPTIONS: &[Var<DieselAirPath>] = &[Var::parameter(
 
 /// Locals (value references 6xx).
 static LOCALS: &[Var<DieselAirPath>] = &[
-    Var::local(600, "u_egr1", Some("%"), |m| m.plant.state().u_egr1, "EGR actuator lag state 1, state 6 (spec §2.6)"),
-    Var::local(601, "u_egr2", Some("%"), |m| m.plant.state().u_egr2, "EGR actuator lag state 2, state 7 (spec §2.6)"),
-    Var::local(602, "f_egr", None, |m| m.out.f_egr, "EGR effective area ratio (spec E2)"),
-    Var::local(603, "Psi_egr", None, |m| m.out.Psi_egr, "EGR pressure-ratio function (spec E4)"),
-    Var::local(604, "f_vgt", None, |m| m.out.f_vgt, "VGT effective area ratio (spec V6)"),
-    Var::local(605, "Phi_c", None, |m| m.out.Phi_c, "Compressor flow coefficient (spec K4)"),
-    Var::local(606, "c_m", None, |m| m.out.c_m, "Turbine efficiency curvature (spec V4)"),
-    Var::local(607, "X_Oe", None, |m| m.out.X_Oe, "Cylinder-out O2 mass fraction (spec C6)"),
+    Var::local(600, "u_egr1", Some("%"), |m| m.plant.state().u_egr1, "EGR actuator lag state 1, state 6 (docs/plant-model.md#egr-actuator)"),
+    Var::local(601, "u_egr2", Some("%"), |m| m.plant.state().u_egr2, "EGR actuator lag state 2, state 7 (docs/plant-model.md#egr-actuator)"),
+    Var::local(602, "f_egr", None, |m| m.out.f_egr, "EGR effective area ratio (E2 in docs/plant-model.md#egr-valve)"),
+    Var::local(603, "Psi_egr", None, |m| m.out.Psi_egr, "EGR pressure-ratio function (E4 in docs/plant-model.md#egr-valve)"),
+    Var::local(604, "f_vgt", None, |m| m.out.f_vgt, "VGT effective area ratio (V6 in docs/plant-model.md#turbine-and-vgt)"),
+    Var::local(605, "Phi_c", None, |m| m.out.Phi_c, "Compressor flow coefficient (K4 in docs/plant-model.md#compressor)"),
+    Var::local(606, "c_m", None, |m| m.out.c_m, "Turbine efficiency curvature (V4 in docs/plant-model.md#turbine-and-vgt)"),
+    Var::local(607, "X_Oe", None, |m| m.out.X_Oe, "Cylinder-out O2 mass fraction (C6 in docs/plant-model.md#cylinder-flows)"),
     Var::local(
         608,
         "rhs_evaluations",

@@ -44,7 +44,7 @@ fmi2::parameters! {
         c_va: f64 = 724.0, "Specific heat of air at constant volume, c_va [J/(kg K)]" =>
             // gas property: published value /2 to x2
             real 304 "c_va" [c_va] (Some("J/(kg.K)"), (362.0, 1448.0)) "";
-        c_ve: f64 = 1046.0, "Specific heat of exhaust gas at constant volume (not used by any equation, spec §1.5), c_ve [J/(kg K)]" =>
+        c_ve: f64 = 1046.0, "Specific heat of exhaust gas at constant volume (not used by any equation, docs/plant-model.md#parameters), c_ve [J/(kg K)]" =>
             // gas property: published value /2 to x2
             real 305 "c_ve" [c_ve] (Some("J/(kg.K)"), (523.0, 2092.0)) "";
         gamma_a: f64 = 1.3964088397790055, "Specific heat ratio of air, γ_a [-]" =>
@@ -92,7 +92,7 @@ fmi2::parameters! {
         n_cyl: f64 = 6.0, "Number of cylinders, n_cyl [-]" =>
             // cylinder count
             real 320 "n_cyl" [n_cyl] (None, (1.0, 16.0)) "";
-        T_w: f64 = 298.4636219512196, "Exhaust pipe wall temperature (spec §2.3, §8), T_w [K]" =>
+        T_w: f64 = 298.4636219512196, "Exhaust pipe wall temperature (docs/plant-model.md#exhaust-pipe-heat-loss, docs/plant-model.md#differences-from-the-thesis), T_w [K]" =>
             // exhaust pipe wall, -50 to +500 °C
             real 321 "T_w" [T_w] (Some("K"), (223.15, 773.15)) "";
         d_pipe: f64 = 0.1, "Exhaust pipe diameter, d_pipe [m]" =>
@@ -179,7 +179,7 @@ fmi2::parameters! {
         uInit_egr: f64 = 0.0, "Initial EGR actuator position / delay output, uInit_egr [%]" =>
             // actuator position in %
             real 352 "uInit_egr" [uInit_egr] (Some("%"), (0.0, 100.0)) "";
-        PI_egropt: f64 = 0.6500040483261396, "EGR pressure ratio at optimum flow (tuned parameter, spec §8), Π_egropt [-]" =>
+        PI_egropt: f64 = 0.6500040483261396, "EGR pressure ratio at optimum flow (tuned parameter, docs/plant-model.md#differences-from-the-thesis), Π_egropt [-]" =>
             // pressure ratio in (0, 1)
             real 353 "PI_egropt" [PI_egropt] (None, (0.05, 0.95)) "";
         A_vgtmax: f64 = 0.0008455767262643882, "Maximum VGT effective area, A_vgtmax [m^2]" =>
@@ -198,7 +198,7 @@ fmi2::parameters! {
             real 358 "c_mVec[2]" [c_mVec[1]] (Some("rad/s"), (276.9209201576692, 2796.0)) " — element 2",
             // published value /10 to x10, same sign
             real 359 "c_mVec[3]" [c_mVec[2]] (None, (0.0010000098744565608, 0.10000098744565608)) " — element 3";
-        w_tlin: f64 = 2796.9012935924584, "Turbo speed below which c_m is linear (spec §2.7 V4), w_tlin [rad/s]" =>
+        w_tlin: f64 = 2796.9012935924584, "Turbo speed below which c_m is linear (V4 in docs/plant-model.md#turbine-and-vgt), w_tlin [rad/s]" =>
             // from above the published c_m2 (w_tlin > c_m2) to the published value x10
             real 360 "w_tlin" [w_tlin] (Some("rad/s"), (2769.3, 27969.012935924584)) "";
         c_mlin: f64 = 1.4021470818125312, "c_m at w_tlin (linear branch), c_mlin [-]" =>
@@ -284,7 +284,7 @@ fn require(ok: bool, name: &str, what: &str, value: f64) -> Result<(), String> {
 }
 
 impl Params {
-    /// Checks the parameter set (spec §7, "Out-of-range inputs"): every value finite; positive
+    /// Checks the parameter set (docs/plant-model.md#parameters): every value finite; positive
     /// volumes, temperatures, J_t, time constants and dead times, p_amb, gas constants, radii
     /// and specific heats; `T_1_Init >= 273`; `0 < PI_egropt < 1`.
     ///

@@ -209,7 +209,7 @@ static SIGNALS: &[Var<AirPathFTC>] = &[
         Some(INPUT_RANGES[2]),
         |m| m.y.p_im,
         |m, v| m.set_input(2, v, |y, v| y.p_im = v),
-        "Measured intake manifold pressure (clamped >= 1.005 p_amb inside, spec section 8.10)",
+        "Measured intake manifold pressure (clamped >= 1.005 p_amb inside, docs/controller.md#measurement-clamps)",
     ),
     Var::input(
         103,
@@ -282,7 +282,7 @@ static SIGNALS: &[Var<AirPathFTC>] = &[
         "W_c_ref",
         Some("kg/s"),
         |m| m.out().W_c_ref,
-        "Prefiltered compressor flow set-point W_c^d (spec section 1 set-point transform)",
+        "Prefiltered compressor flow set-point W_c^d (docs/controller.md#set-point-transform)",
     ),
     Var::local(
         205,
@@ -370,7 +370,13 @@ static LOCALS: &[Var<AirPathFTC>] = &[
     Var::local(606, "eta_cmt", None, |m| m.out().eta_cmt, "Scheduled eta_c eta_tm on the measured signals"),
     Var::local(607, "eta_cmt_ref", None, |m| m.out().eta_cmt_ref, "eta_c eta_tm at the set-point"),
     Var::local(608, "a", Some("1/s"), |m| m.out().a, "Reduced-model a (thesis 5.11)"),
-    Var::local(609, "b", Some("1/s"), |m| m.out().b, "Reduced-model b (corrected, spec section 1)"),
+    Var::local(
+        609,
+        "b",
+        Some("1/s"),
+        |m| m.out().b,
+        "Reduced-model b (corrected bracket, docs/controller.md#output-dynamics-bracket)",
+    ),
     Var::local(610, "k1_1", None, |m| m.out().k1_1, "k1 gain of row 1 in use (VGSTA variable gain)"),
     Var::local(611, "k1_2", None, |m| m.out().k1_2, "k1 gain of row 2 in use"),
     Var::local(612, "W_c_ref_raw", Some("kg/s"), |m| m.out().W_c_ref_raw, "Unfiltered W_c^d"),

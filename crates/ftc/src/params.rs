@@ -1,5 +1,5 @@
-//! Controller parameters: every gain, threshold and option, with the working values of spec
-//! `controller.md` §4 (normalised units: s1 = ΔW_c / 0.1 kg/s, s2 = Δp_em / 1 bar) as defaults.
+//! Controller parameters: every gain, threshold and option, with the working values of
+//! docs/controller.md#default-gains (normalised units: s1 = ΔW_c / 0.1 kg/s, s2 = Δp_em / 1 bar) as defaults.
 
 use serde::{Deserialize, Serialize};
 
@@ -8,12 +8,12 @@ fmi2::enumeration! {
     #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
     #[allow(non_camel_case_types, clippy::upper_case_acronyms)]
     pub enum Algorithm: "Algorithm" {
-        STA = "STA", "Super-twisting algorithm (thesis 5.1-5.2, spec controller.md section 4)";
+        STA = "STA", "Super-twisting algorithm (thesis 5.1-5.2, docs/controller.md#sta)";
         VGSTA = "VGSTA", "Variable-gain STA (thesis 5.15-5.24)";
         CESTA = "CESTA", "Certainty-equivalence STA with the sign-integral adaptation law (thesis 6.13, MIMO normalised form)";
-        CESTA_L2 = "CESTA_L2", "CESTA with the Lyapunov-2 adaptation law (thesis 6.3.1.2, spec CESTA_ALT)";
-        ISM = "ISM", "Integral sliding mode (spec section 1 ISM formulation)";
-        ISM_ADAPTIVE = "ISM_ADAPTIVE", "ISM with the adaptive part (thesis 6.44-6.47, spec ISMA)";
+        CESTA_L2 = "CESTA_L2", "CESTA with the Lyapunov-2 adaptation law (thesis 6.3.1.2, docs/controller.md#cesta_l2)";
+        ISM = "ISM", "Integral sliding mode (docs/controller.md#ism-formulation: the thesis (6.40) is degenerate)";
+        ISM_ADAPTIVE = "ISM_ADAPTIVE", "ISM with the adaptive part (thesis 6.44-6.47, docs/controller.md#ism_adaptive)";
         PI = "PI", "Decoupled PI baseline on the same W_c / p_em outputs";
     }
 }
@@ -40,7 +40,7 @@ fmi2::enumeration! {
     /// Source of the λ_O / x_egr set-points.
     #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
     pub enum SetpointSource: "SetpointSource" {
-        Map = "MAP", "lambda_O / x_egr set-points from the generated map (spec section 3)";
+        Map = "MAP", "lambda_O / x_egr set-points from the generated map (docs/controller.md#set-point-map)";
         Inputs = "INPUTS", "lambda_O / x_egr set-points from the inputs lambda_O_ref_in, x_egr_ref_in";
     }
 }
@@ -54,7 +54,7 @@ fmi2::parameters! {
     pub struct Params {
         algorithm: Algorithm = Algorithm::CESTA_L2, "Control algorithm" =>
             enumeration 300 "algorithm" [algorithm] (362 "algorithm_code") "";
-        discretisation: Discretisation = Discretisation::BoundaryLayer, "Discretisation of the sliding-mode terms (spec section 6)" =>
+        discretisation: Discretisation = Discretisation::BoundaryLayer, "Discretisation of the sliding-mode terms (docs/controller.md#discretisation)" =>
             enumeration 302 "discretisation" [discretisation] (363 "discretisation_code") "";
         setpoint_source: SetpointSource = SetpointSource::Map, "Source of the lambda_O / x_egr set-points" =>
             enumeration 303 "setpoint_source" [setpoint_source] (364 "setpoint_source_code") "";
@@ -62,7 +62,7 @@ fmi2::parameters! {
             real 301 "sample_period" [sample_period] (Some("s"), range::SAMPLE_PERIOD) "";
         eps_bl: f64 = 0.05, "Boundary-layer width eps in normalised units (sign(s) -> sat(s/eps))" =>
             real 304 "eps_bl" [eps_bl] (None, range::EPS_BL) "";
-        tau: f64 = 0.08, "Reduced-model turbo time constant tau (spec section 2: constant 0.08 s)" =>
+        tau: f64 = 0.08, "Reduced-model turbo time constant tau (constant 0.08 s, docs/controller.md#reduced-model)" =>
             real 305 "tau" [tau] (Some("s"), range::TAU) "";
         tau_f: f64 = 0.3, "Set-point prefilter time constant (derivative fed forward)" =>
             real 306 "tau_f" [tau_f] (Some("s"), range::TAU_F) "";
@@ -152,7 +152,7 @@ fmi2::parameters! {
             real 344 "u_egr_start" [u_egr_start] (Some("%"), range::U_EGR) "";
         u_vgt_start: f64 = 25.0, "Bumpless start VGT position" =>
             real 345 "u_vgt_start" [u_vgt_start] (Some("%"), range::U_VGT) "";
-        pem_bracket_min: f64 = 0.05, "Lower clamp of the bracket in the p_em^d formula (spec section 1)" =>
+        pem_bracket_min: f64 = 0.05, "Lower clamp of the bracket in the p_em^d formula (docs/controller.md#exhaust-pressure-set-point)" =>
             real 346 "pem_bracket_min" [pem_bracket_min] (None, range::PEM_BRACKET_MIN) "";
         step_n_e: f64 = 5.0, "A change of n_e above this in one sample counts as a set-point step (FDI gating)" =>
             real 347 "step_n_e" [step_n_e] (Some("rpm"), range::STEP_N_E) "";
@@ -200,7 +200,7 @@ fmi2::parameters! {
 pub type Range = (f64, f64);
 
 /// The declared ranges of the Real parameters. Gains and scales span about 10⁻³…10³ times
-/// their working value (spec `controller.md` §4); physical limits where the quantity has one.
+/// their working value (docs/controller.md#default-gains); physical limits where the quantity has one.
 pub mod range {
     use super::Range;
     /// Ts: 0.1 ms (10 kHz, beyond any engine ECU; keeps the EGR replica history below

@@ -58,44 +58,6 @@ pub fn page<T: Slave>(model_md: &str, exp: &Experiment, panels: &[(&str, &[&str]
     ))
 }
 
-/// Variable descriptions without the references to documents that do not ship with the FMU.
-pub fn clean(desc: &str) -> String {
-    let mut out = String::new();
-    let mut rest = desc;
-    while let Some(open) = rest.find('(') {
-        let Some(len) = rest[open..].find(')') else { break };
-        let inner = &rest[open + 1..open + len];
-        out.push_str(&rest[..open]);
-        let kept: Vec<&str> = inner.split(';').map(str::trim).filter(|p| !p.is_empty() && !mentions_spec(p)).collect();
-        if !kept.is_empty() {
-            let _ = write!(out, "({})", kept.join("; "));
-        } else {
-            out = out.trim_end().to_string();
-        }
-        rest = &rest[open + len + 1..];
-    }
-    out.push_str(rest);
-    // a reference outside parentheses: ", spec …" up to the end of the clause
-    while let Some(i) = find_spec(&out) {
-        let end = out[i..].find([';', ')']).map(|e| i + e).unwrap_or(out.len());
-        let start = out[..i].trim_end().trim_end_matches([',', ';']).len();
-        out.replace_range(start..end, "");
-    }
-    out.trim().to_string()
-}
-
-fn mentions_spec(s: &str) -> bool {
-    find_spec(s).is_some()
-}
-
-fn find_spec(s: &str) -> Option<usize> {
-    s.match_indices("spec").map(|(i, _)| i).find(|&i| {
-        let before = s[..i].chars().next_back().is_none_or(|c| !c.is_alphanumeric());
-        let after = s[i + 4..].chars().next().is_none_or(|c| !c.is_alphanumeric());
-        before && after
-    })
-}
-
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('|', "\\|")
 }
@@ -168,7 +130,7 @@ fn tables<T: Slave>() -> Result<String, String> {
                 esc(&unit),
                 start.unwrap_or_default(),
                 esc(&range),
-                esc(&clean(v.description))
+                esc(v.description)
             );
         }
         md.push('\n');
@@ -271,18 +233,24 @@ fn esc_xml(s: &str) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::clean;
+    use fmi2::Slave;
 
+    /// The descriptions cite the repository's docs or the papers, never the external "spec":
+    /// they are shown verbatim in the interface tables.
     #[test]
-    fn spec_references_are_removed() {
-        assert_eq!(clean("Engine speed; saturated (spec §1.1, §4 row 1)"), "Engine speed; saturated");
-        assert_eq!(
-            clean("p_im measured, state 1 (spec §2.9 D1; thesis eq. 4.1)"),
-            "p_im measured, state 1 (thesis eq. 4.1)"
-        );
-        assert_eq!(clean("Reduced-model b (corrected, spec section 1)"), "Reduced-model b");
-        assert_eq!(clean("as in the model (thesis 5.4.3)"), "as in the model (thesis 5.4.3)");
-        assert_eq!(clean("Exhaust pressure, state 2 (spec D2)"), "Exhaust pressure, state 2");
-        assert_eq!(clean("no reference, specific heat"), "no reference, specific heat");
+    fn no_description_cites_the_external_spec() {
+        let cites = |d: &str| d.split(|c: char| !c.is_alphanumeric()).any(|w| w == "spec");
+        assert!(cites("Engine speed (spec §1.1)") && !cites("specific heat"));
+        let plant = airpath::fmu::DieselAirPath::variables().iter().map(|v| (v.name, v.description));
+        let ctrl = ftc::fmu::AirPathFTC::variables().iter().map(|v| (v.name, v.description));
+        let items = <ftc::Algorithm as fmi2::FmiEnum>::ITEMS
+            .iter()
+            .chain(<ftc::Discretisation as fmi2::FmiEnum>::ITEMS)
+            .chain(<ftc::params::SetpointSource as fmi2::FmiEnum>::ITEMS)
+            .chain(<airpath::solver::SolverKind as fmi2::FmiEnum>::ITEMS)
+            .copied();
+        for (name, d) in plant.chain(ctrl).chain(items) {
+            assert!(!cites(d), "{name}: {d}");
+        }
     }
 }
