@@ -17,7 +17,7 @@ from fmu_tools import (GENERIC_FMUS, compile_importer, fmu_path, parse_outputs, 
 CASE2 = dict(n_e=1500.0, u_delta=110.0, u_egr=80.0, u_vgt=30.0)
 STEP_AT = {100: dict(u_vgt=25.0)}
 N_STEPS = 200
-COMPARED = ["p_im", "p_em", "W_c", "omega_t", "T_em", "lambda_O", "x_egr", "W_egr", "W_t", "M_e", "X_Oim", "n_t"]
+COMPARED = ["p_im", "p_em", "W_c", "omega_t", "T_em", "lambda_O", "x_egr", "W_egr", "W_t", "M_e", "X_Oim", "p_em_true"]
 MISUSE_CASES = 11  # misuse lines the importer prints for an FMU with a Real input
 
 

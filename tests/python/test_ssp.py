@@ -28,6 +28,9 @@ def test_ssp_is_schema_valid(ssp):
     ssd = read_ssd(str(p), validate=True)  # validates against the SSP 1.0 XSDs shipped with fmpy
     assert [e.name for e in ssd.system.elements] == ["plant", "controller"]
     assert len(ssd.system.connections) == 7
+    ps = read_ssv(str(d / "resources/ClosedLoop.ssv"), validate=True)
+    names = {x.name for x in ps.parameters}
+    assert {"plant.fault_egr_flow", "plant.fault_egr_flow_time", "controller.algorithm_code"} <= names
 
 
 def test_ssp_connectors_have_the_causality_of_their_fmu_variables(ssp, plant_fmu, ctrl_fmu):
@@ -40,9 +43,6 @@ def test_ssp_connectors_have_the_causality_of_their_fmu_variables(ssp, plant_fmu
         md = {v.name: v for v in read_model_description(str(fmus[e.name])).modelVariables}
         for c in e.connectors:
             assert md[c.name].causality == c.kind, (e.name, c.name, md[c.name].causality, c.kind)
-    ps = read_ssv(str(d / "resources/ClosedLoop.ssv"), validate=True)
-    names = {x.name for x in ps.parameters}
-    assert {"plant.fault_egr_flow", "plant.fault_egr_flow_time", "controller.algorithm_code"} <= names
 
 
 @pytest.fixture(scope="module")
