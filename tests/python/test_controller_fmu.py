@@ -193,3 +193,16 @@ def test_out_of_range_inputs_are_clamped_with_a_warning_and_nan_rejected(ctrl_fm
         with pytest.raises(FmiError):
             f.set(W_c=float("nan"))
         assert any(m[0] == "Error" and "W_c" in m[2] for m in f.messages)
+
+
+def test_default_experiment_alone_holds_the_operating_point_without_alarm(ctrl_fmu):
+    """Run alone with its start values (as `fmpy simulate` does): the inputs are the plant's
+    steady state under the controller's own commands, so the commands stay at their bumpless
+    start and no fault is flagged (before issue 13 item 3 the run saturated both actuators and
+    raised fault_leak)."""
+    from fmpy import simulate_fmu
+    r = simulate_fmu(str(ctrl_fmu))
+    assert r["time"][-1] == pytest.approx(10.0)
+    for flag in ("fault_egr", "fault_vgt", "fault_leak"):
+        assert not r[flag].any(), flag
+    assert np.ptp(r["u_egr"]) < 0.1 and np.ptp(r["u_vgt"]) < 0.1
