@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{f160d609-8940-972f-cd1b-ffb2e3f4f259}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{cc811a5d-c3ac-a07a-cf72-b7d4fc328145}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -158,19 +158,19 @@
     <ScalarVariable name="algorithm" valueReference="300" description="Control algorithm" causality="parameter" variability="fixed">
       <Enumeration declaredType="Algorithm" start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="algorithm_code" valueReference="362" description="Integer mirror of algorithm (1 STA, 2 VGSTA, 3 CESTA, 4 CESTA_L2, 5 ISM, 6 ISM_ADAPTIVE, 7 PI) for importers without Enumeration support" causality="parameter" variability="fixed">
+    <ScalarVariable name="algorithm_code" valueReference="362" description="Integer mirror of the Algorithm Enumeration (1 STA, 2 VGSTA, 3 CESTA, 4 CESTA_L2, 5 ISM, 6 ISM_ADAPTIVE, 7 PI) for importers without Enumeration support" causality="parameter" variability="fixed">
       <Integer min="1" max="7" start="4"/>
     </ScalarVariable>
     <ScalarVariable name="discretisation" valueReference="302" description="Discretisation of the sliding-mode terms (docs/controller.md#discretisation)" causality="parameter" variability="fixed">
       <Enumeration declaredType="Discretisation" start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="discretisation_code" valueReference="363" description="Integer mirror of discretisation (1 EULER, 2 BOUNDARY_LAYER, 3 IMPLICIT) for importers without Enumeration support" causality="parameter" variability="fixed">
+    <ScalarVariable name="discretisation_code" valueReference="363" description="Integer mirror of the Discretisation Enumeration (1 EULER, 2 BOUNDARY_LAYER, 3 IMPLICIT) for importers without Enumeration support" causality="parameter" variability="fixed">
       <Integer min="1" max="3" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="setpoint_source" valueReference="303" description="Source of the lambda_O / x_egr set-points" causality="parameter" variability="fixed">
       <Enumeration declaredType="SetpointSource" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="setpoint_source_code" valueReference="364" description="Integer mirror of setpoint_source (1 MAP, 2 INPUTS) for importers without Enumeration support" causality="parameter" variability="fixed">
+    <ScalarVariable name="setpoint_source_code" valueReference="364" description="Integer mirror of the SetpointSource Enumeration (1 MAP, 2 INPUTS) for importers without Enumeration support" causality="parameter" variability="fixed">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sample_period" valueReference="301" description="Controller sample period Ts (own sample clock t_k = t0 + k Ts), in [1e-4, 0.1] s" causality="parameter" variability="fixed">

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{57009085-8aeb-e7a7-8112-c284ad3a6011}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{55796fc1-821c-fcb1-50e0-368bf34753e1}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DieselAirPath" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -524,7 +524,7 @@
     <ScalarVariable name="solver" valueReference="505" description="Time integration: RK4 (fixed step h_max, Simulink memory semantics, default) or ADAPTIVE (error-controlled Rosenbrock-W ROS34PW2, cylinder loop converged, relative tolerance of fmi2SetupExperiment else rel_tol)" causality="parameter" variability="fixed">
       <Enumeration declaredType="Solver" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="solver_code" valueReference="507" description="Integer mirror of solver (1 RK4, 2 ADAPTIVE) for importers without Enumeration support" causality="parameter" variability="fixed">
+    <ScalarVariable name="solver_code" valueReference="507" description="Integer mirror of the Solver Enumeration (1 RK4, 2 ADAPTIVE) for importers without Enumeration support" causality="parameter" variability="fixed">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="rel_tol" valueReference="506" description="Relative tolerance of the ADAPTIVE solver when fmi2SetupExperiment defines none (absolute tolerances rel_tol times the typical size of each state: 1e5 Pa, 0.2, 1e4 rad/s, 100 %)" causality="parameter" variability="fixed">

@@ -151,6 +151,11 @@ impl<T> Var<T> {
         }
     }
 
+    /// A row that is overwritten before use (array initialisation in const code).
+    pub const fn placeholder() -> Self {
+        Self::local(0, "", None, |_| 0.0, "")
+    }
+
     /// The same row with variability `discrete` (a Real that changes only at steps).
     pub const fn discrete(self) -> Self {
         Var { variability: Variability::Discrete, ..self }
@@ -220,6 +225,8 @@ pub trait FmiEnum: Copy + PartialEq + 'static {
     const VALUES: &'static [Self];
     /// The items (name, description), in the same order.
     const ITEMS: &'static [(&'static str, &'static str)];
+    /// Description of the Integer mirror of a variable of this type: the codes of the items.
+    const MIRROR_DESCRIPTION: &'static str;
 
     /// The FMI value (1-based item position).
     fn code(self) -> i32 {
@@ -239,12 +246,10 @@ pub trait FmiEnum: Copy + PartialEq + 'static {
 
 /// The Enumeration parameter `name` of type `E` and its Integer mirror `code_name` (for importers
 /// that ignore Enumeration variables, such as the FMI Library inside libcosim/OSP: "FMI 2.0
-/// Enumeration variable type not supported"): two rows on the same getter and setter.
-///
-/// The mirror's description lists the codes; it is built once per table (tables are built once
-/// per process) and therefore leaked.
+/// Enumeration variable type not supported"): two rows on the same getter and setter. The
+/// mirror's description ([`FmiEnum::MIRROR_DESCRIPTION`]) lists the codes.
 #[allow(clippy::too_many_arguments)]
-pub fn enumeration_rows<T, E: FmiEnum>(
+pub const fn enumeration_rows<T, E: FmiEnum>(
     vr: u32,
     code_vr: u32,
     name: &'static str,
@@ -254,11 +259,6 @@ pub fn enumeration_rows<T, E: FmiEnum>(
     set: fn(&mut T, i32) -> SetResult,
     description: &'static str,
 ) -> [Var<T>; 2] {
-    let codes: Vec<String> = E::ITEMS.iter().enumerate().map(|(i, (n, _))| format!("{} {n}", i + 1)).collect();
-    let mirror: &'static str = Box::leak(
-        format!("Integer mirror of {name} ({}) for importers without Enumeration support", codes.join(", "))
-            .into_boxed_str(),
-    );
     [
         Var {
             vr,
@@ -272,13 +272,42 @@ pub fn enumeration_rows<T, E: FmiEnum>(
         Var {
             vr: code_vr,
             name: code_name,
-            description: mirror,
+            description: E::MIRROR_DESCRIPTION,
             causality: Causality::Parameter,
             variability,
             depends_on: None,
             kind: Kind::Integer { min: Some(1), max: Some(E::ITEMS.len() as i32), get, set: Some(set) },
         },
     ]
+}
+
+/// The number of rows of a table made of `parts`.
+pub const fn table_len<T>(parts: &[&[Var<T>]]) -> usize {
+    let (mut n, mut i) = (0, 0);
+    while i < parts.len() {
+        n += parts[i].len();
+        i += 1;
+    }
+    n
+}
+
+/// The table made of `parts`, in order, at compile time (`N` = [`table_len`] of `parts`): a
+/// model's `VARIABLES` is a `static` array, so that no table lives on the heap (a heap table
+/// referenced from a static would be reported as lost when the importer unloads the library).
+pub const fn concat_table<T, const N: usize>(parts: &[&[Var<T>]]) -> [Var<T>; N] {
+    let mut table = [Var::placeholder(); N];
+    let (mut k, mut i) = (0, 0);
+    while i < parts.len() {
+        let mut j = 0;
+        while j < parts[i].len() {
+            table[k] = parts[i][j];
+            k += 1;
+            j += 1;
+        }
+        i += 1;
+    }
+    assert!(k == N, "concat_table: N is not the number of rows of the parts");
+    table
 }
 
 /// A model whose parameter struct `P` was declared with [`parameters!`](crate::parameters):
@@ -363,7 +392,17 @@ macro_rules! enumeration {
             const TYPE_NAME: &'static str = $type_name;
             const VALUES: &'static [Self] = &$E::ALL;
             const ITEMS: &'static [(&'static str, &'static str)] = &[$(($item, $desc)),+];
+            const MIRROR_DESCRIPTION: &'static str = $crate::enumeration!(@codes $type_name; ();
+                [1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32]; $($item)+);
         }
+    };
+    // "Integer mirror of the T Enumeration (1 A, 2 B, ...) ...": the items zipped with numerals.
+    (@codes $tn:literal; ($($done:literal)*); [$n:literal $($ns:literal)*]; $item:literal $($rest:literal)*) => {
+        $crate::enumeration!(@codes $tn; ($($done)* ", " $n " " $item); [$($ns)*]; $($rest)*)
+    };
+    (@codes $tn:literal; ($sep:literal $($done:literal)*); [$($ns:literal)*];) => {
+        concat!("Integer mirror of the ", $tn, " Enumeration (", $($done),*,
+            ") for importers without Enumeration support")
     };
 }
 
@@ -380,8 +419,8 @@ macro_rules! enumeration {
 ///
 /// Generated: the struct (with the given attributes, e.g. serde derives: the JSON keys are the
 /// field names), `Default` (the declared defaults), `Params::RANGES` (every Real row's name,
-/// range and getter, in declaration order) and `Params::variables::<M>()` (the rows for a
-/// model `M: Parameterised<Params>`).
+/// range and getter, in declaration order) and the const fn `Params::variables::<M>()` (the
+/// `Params::ROWS` rows for a model `M: Parameterised<Params>`).
 ///
 /// ```
 /// use fmi2::{Parameterised, SetResult};
@@ -441,18 +480,25 @@ macro_rules! parameters {
                 a
             };
 
+            /// The number of variable-table rows of the parameters.
+            pub const ROWS: usize = 0 $($( + $crate::parameters!(@rows $kind) )+)*;
+
             /// The variable-table rows of the parameters, for the model `M`.
-            pub fn variables<M: $crate::Parameterised<$P>>() -> Vec<$crate::Var<M>> {
-                let mut rows = Vec::new();
+            pub const fn variables<M: $crate::Parameterised<$P>>() -> [$crate::Var<M>; Self::ROWS] {
+                let mut rows = [$crate::Var::<M>::placeholder(); Self::ROWS];
+                let mut i = 0;
                 $($(
-                    $crate::parameters!(@row M, $P, rows, $kind, $ty, $vr, $vname, [$($path)+], ($($arg)*),
+                    $crate::parameters!(@row M, $P, rows, i, $kind, $ty, $vr, $vname, [$($path)+], ($($arg)*),
                         concat!($desc, $suffix));
                 )+)*
+                let _ = i;
                 rows
             }
         }
     };
 
+    (@rows enumeration) => { 2 };
+    (@rows $other:ident) => { 1 };
     (@count real) => { 1 };
     (@count $other:ident) => { 0 };
 
@@ -462,9 +508,9 @@ macro_rules! parameters {
     };
     (@range $P:ident, $a:ident, $i:ident, $other:ident, $vname:literal, [$($path:tt)+], ($($arg:tt)*)) => {};
 
-    (@row $M:ident, $P:ident, $rows:ident, real, $ty:ty, $vr:literal, $vname:literal, [$($path:tt)+],
+    (@row $M:ident, $P:ident, $rows:ident, $i:ident, real, $ty:ty, $vr:literal, $vname:literal, [$($path:tt)+],
         ($unit:expr, $range:expr), $desc:expr) => {
-        $rows.push($crate::Var::parameter(
+        $rows[$i] = $crate::Var::parameter(
             $vr,
             $vname,
             $crate::Variability::Fixed,
@@ -473,22 +519,24 @@ macro_rules! parameters {
             |m: &$M| <$M as $crate::Parameterised<$P>>::parameters(m).$($path)+,
             |m: &mut $M, x| m.update_parameters(&mut |p: &mut $P| p.$($path)+ = x),
             $desc,
-        ));
+        );
+        $i += 1;
     };
-    (@row $M:ident, $P:ident, $rows:ident, flag, $ty:ty, $vr:literal, $vname:literal, [$($path:tt)+], (),
+    (@row $M:ident, $P:ident, $rows:ident, $i:ident, flag, $ty:ty, $vr:literal, $vname:literal, [$($path:tt)+], (),
         $desc:expr) => {
-        $rows.push($crate::Var::flag(
+        $rows[$i] = $crate::Var::flag(
             $vr,
             $vname,
             $crate::Variability::Fixed,
             |m: &$M| <$M as $crate::Parameterised<$P>>::parameters(m).$($path)+,
             |m: &mut $M, x| m.update_parameters(&mut |p: &mut $P| p.$($path)+ = x),
             $desc,
-        ));
+        );
+        $i += 1;
     };
-    (@row $M:ident, $P:ident, $rows:ident, enumeration, $ty:ty, $vr:literal, $vname:literal, [$($path:tt)+],
-        ($code_vr:literal $code_name:literal), $desc:expr) => {
-        $rows.extend($crate::enumeration_rows::<$M, $ty>(
+    (@row $M:ident, $P:ident, $rows:ident, $i:ident, enumeration, $ty:ty, $vr:literal, $vname:literal,
+        [$($path:tt)+], ($code_vr:literal $code_name:literal), $desc:expr) => {
+        let pair = $crate::enumeration_rows::<$M, $ty>(
             $vr,
             $code_vr,
             $vname,
@@ -500,6 +548,9 @@ macro_rules! parameters {
                 m.update_parameters(&mut |p: &mut $P| p.$($path)+ = e)
             },
             $desc,
-        ));
+        );
+        $rows[$i] = pair[0];
+        $rows[$i + 1] = pair[1];
+        $i += 2;
     };
 }

@@ -356,6 +356,10 @@ class Fuzzer:
         lo = float(v.min) if v.min is not None else -math.inf
         hi = float(v.max) if v.max is not None else math.inf
         if x < lo or x > hi:
+            if v.causality == "input":
+                # a finite input outside its declared range is saturated or clamped by the model,
+                # with a warning (docs/fmi-design.md#variable-table); a parameter is refused
+                return E_OK, ["input_out_of_range"], False
             return E_ERROR, ["out_of_range"], False
         if v.causality == "input":
             if abs(x) > 1e6:

@@ -18,6 +18,7 @@ import subprocess
 import zipfile
 
 import pytest
+from fmpy import read_model_description
 
 from fmu_tools import (CFLAGS, GENERIC_FMUS, IMPORTER_SRC, TESTS, fmu_path, importer, parse_outputs,
                        require_tool, run_importer, scenario_args, summary_counts, unpacked)
@@ -126,7 +127,9 @@ def test_win64_full_life_cycle_under_wine_matches_linux64(name, tmp_path, win_to
     lin_run = run_importer(unpacked(fmu_path(name)), *args, timeout=300)
     assert lin_run.returncode == 0, lin_run.stderr
     lin = parse_outputs(lin_run.stdout)
-    assert win.keys() == lin.keys() and len(win) > 10
+    real_outputs = [v.name for v in read_model_description(str(fmu_path(name))).modelVariables
+                    if v.causality == "output" and v.type == "Real"]
+    assert sorted(win) == sorted(lin) == sorted(real_outputs), (sorted(win), real_outputs)
     # both binaries come from the same Rust source with the same optimisations; IEEE arithmetic
     # without fused multiply-add on x86-64 gives the same numbers on both (libm calls may differ
     # in the last bit, hence 1e-12 rather than equality)

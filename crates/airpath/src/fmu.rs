@@ -11,8 +11,6 @@
 
 use std::path::Path;
 
-use std::sync::LazyLock;
-
 use fmi2::{
     CallResult, Failure, Fmi2Res, FmiEnum, Kind, Logger, ModelInfo, Parameterised, SetResult, Slave, Var, Variability,
 };
@@ -177,7 +175,7 @@ const TURBINE_FLOW: &[&str] = &["n_e", "u_delta", "u_vgt"];
 
 /// Inputs, outputs and the 2xx locals; each output declares its direct dependencies on the
 /// inputs (tested: `declared_dependencies_are_the_observed_direct_feedthrough`).
-static SIGNALS: &[Var<DieselAirPath>] = &[
+const SIGNALS: &[Var<DieselAirPath>] = &[
     Var::input(
         100,
         "n_e",
@@ -331,7 +329,7 @@ static SIGNALS: &[Var<DieselAirPath>] = &[
 ];
 
 /// Fault parameters and options (value references 4xx, 500–504).
-static FAULTS_AND_OPTIONS: &[Var<DieselAirPath>] = &[
+const FAULTS_AND_OPTIONS: &[Var<DieselAirPath>] = &[
     fault!(
         400,
         "fault_egr_flow",
@@ -447,7 +445,7 @@ static FAULTS_AND_OPTIONS: &[Var<DieselAirPath>] = &[
 ];
 
 /// Options after the solver (value reference 506).
-static OPTIONS: &[Var<DieselAirPath>] = &[Var::parameter(
+const OPTIONS: &[Var<DieselAirPath>] = &[Var::parameter(
     506,
     "rel_tol",
     Variability::Fixed,
@@ -463,7 +461,7 @@ static OPTIONS: &[Var<DieselAirPath>] = &[Var::parameter(
 )];
 
 /// Locals (value references 6xx).
-static LOCALS: &[Var<DieselAirPath>] = &[
+const LOCALS: &[Var<DieselAirPath>] = &[
     Var::local(600, "u_egr1", Some("%"), |m| m.plant.state().u_egr1, "EGR actuator lag state 1, state 6 (docs/plant-model.md#egr-actuator)"),
     Var::local(601, "u_egr2", Some("%"), |m| m.plant.state().u_egr2, "EGR actuator lag state 2, state 7 (docs/plant-model.md#egr-actuator)"),
     Var::local(602, "f_egr", None, |m| m.out.f_egr, "EGR effective area ratio (E2 in docs/plant-model.md#egr-valve)"),
@@ -484,26 +482,31 @@ static LOCALS: &[Var<DieselAirPath>] = &[
         .discrete(),
 ];
 
+/// The solver Enumeration and its Integer mirror (value references 505, 507).
+const SOLVER: [Var<DieselAirPath>; 2] = fmi2::enumeration_rows::<DieselAirPath, SolverKind>(
+    505,
+    507,
+    "solver",
+    "solver_code",
+    Variability::Fixed,
+    |m| m.plant.solver.code(),
+    |m, v| {
+        m.plant.solver = SolverKind::from_code(v, "solver")?;
+        m.initialized = false;
+        Ok(None)
+    },
+    "Time integration: RK4 (fixed step h_max, Simulink memory semantics, default) or ADAPTIVE (error-controlled Rosenbrock-W ROS34PW2, cylinder loop converged, relative tolerance of fmi2SetupExperiment else rel_tol)",
+);
+
+/// The model parameters, declared in [`crate::params`].
+const PARAMETERS: [Var<DieselAirPath>; Params::ROWS] = Params::variables::<DieselAirPath>();
+
+const PARTS: &[&[Var<DieselAirPath>]] = &[SIGNALS, &PARAMETERS, FAULTS_AND_OPTIONS, &SOLVER, OPTIONS, LOCALS];
+
 /// The variable table of DieselAirPath.fmu: the signals, the model parameters (declared in
 /// [`crate::params`]), the faults and options, the solver Enumeration with its Integer mirror,
-/// the locals. Built once per process.
-pub static VARIABLES: LazyLock<Vec<Var<DieselAirPath>>> = LazyLock::new(|| {
-    let solver = fmi2::enumeration_rows::<DieselAirPath, SolverKind>(
-        505,
-        507,
-        "solver",
-        "solver_code",
-        Variability::Fixed,
-        |m| m.plant.solver.code(),
-        |m, v| {
-            m.plant.solver = SolverKind::from_code(v, "solver")?;
-            m.initialized = false;
-            Ok(None)
-        },
-        "Time integration: RK4 (fixed step h_max, Simulink memory semantics, default) or ADAPTIVE (error-controlled Rosenbrock-W ROS34PW2, cylinder loop converged, relative tolerance of fmi2SetupExperiment else rel_tol)",
-    );
-    [SIGNALS, &Params::variables::<DieselAirPath>(), FAULTS_AND_OPTIONS, &solver, OPTIONS, LOCALS].concat()
-});
+/// the locals; assembled at compile time.
+pub static VARIABLES: [Var<DieselAirPath>; fmi2::declare::table_len(PARTS)] = fmi2::declare::concat_table(PARTS);
 
 impl Parameterised<Params> for DieselAirPath {
     fn parameters(&self) -> &Params {

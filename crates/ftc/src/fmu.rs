@@ -16,8 +16,6 @@
 
 use std::path::Path;
 
-use std::sync::LazyLock;
-
 use fmi2::{CallResult, Failure, Fmi2Res, Logger, ModelInfo, Parameterised, SetResult, Slave, Var};
 use serde::{Deserialize, Serialize};
 
@@ -183,7 +181,7 @@ const INPUT_RANGES: [(f64, f64); 9] = [
 /// Inputs, outputs and the 2xx locals. The outputs are computed at the samples inside
 /// `fmi2DoStep` only: none depends directly on an input (tested:
 /// `outputs_have_no_direct_feedthrough`).
-static SIGNALS: &[Var<AirPathFTC>] = &[
+const SIGNALS: &[Var<AirPathFTC>] = &[
     Var::input(
         100,
         "n_e",
@@ -360,7 +358,7 @@ static SIGNALS: &[Var<AirPathFTC>] = &[
 ];
 
 /// Locals (value references 6xx).
-static LOCALS: &[Var<AirPathFTC>] = &[
+const LOCALS: &[Var<AirPathFTC>] = &[
     Var::local(600, "s1", None, |m| m.out().s1, "Normalised sliding variable s1"),
     Var::local(601, "s2", None, |m| m.out().s2, "Normalised sliding variable s2"),
     Var::local(602, "z1", None, |m| m.out().z1, "Integrator state of row 1 (STA z, ISM z_I or PI)"),
@@ -417,9 +415,11 @@ static LOCALS: &[Var<AirPathFTC>] = &[
 ];
 
 /// The variable table of AirPathFTC.fmu: inputs and outputs, the parameters (declared in
-/// [`crate::params`]), the locals. Built once per process.
-pub static VARIABLES: LazyLock<Vec<Var<AirPathFTC>>> =
-    LazyLock::new(|| [SIGNALS, &Params::variables::<AirPathFTC>(), LOCALS].concat());
+/// [`crate::params`]), the locals; assembled at compile time.
+pub static VARIABLES: [Var<AirPathFTC>; fmi2::declare::table_len(PARTS)] = fmi2::declare::concat_table(PARTS);
+
+const PARAMETERS: [Var<AirPathFTC>; Params::ROWS] = Params::variables::<AirPathFTC>();
+const PARTS: &[&[Var<AirPathFTC>]] = &[SIGNALS, &PARAMETERS, LOCALS];
 
 impl Parameterised<Params> for AirPathFTC {
     fn parameters(&self) -> &Params {
