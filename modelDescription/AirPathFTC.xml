@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{f87b8c97-2ebc-1326-5827-e299702266e7}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{01951ad4-5aba-3dd9-f3ac-7f5b95ee3501}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -10,16 +10,20 @@
     </Unit>
     <Unit name="K">
       <BaseUnit K="1"/>
+      <DisplayUnit name="degC" factor="1" offset="-273.15"/>
     </Unit>
     <Unit name="Pa">
       <BaseUnit kg="1" m="-1" s="-2"/>
+      <DisplayUnit name="bar" factor="1e-5" offset="0"/>
     </Unit>
     <Unit name="kg/s">
       <BaseUnit kg="1" s="-1"/>
+      <DisplayUnit name="g/s" factor="1000" offset="0"/>
     </Unit>
     <Unit name="mg/cycle"/>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="rpm" factor="9.549296585513721" offset="0"/>
     </Unit>
     <Unit name="rpm">
       <BaseUnit s="-1" rad="1" factor="0.10471975511965977"/>
@@ -45,12 +49,12 @@
     </SimpleType>
     <SimpleType name="Algorithm">
       <Enumeration>
-        <Item name="STA" value="1" description="Super-twisting algorithm (thesis 5.1-5.2, spec controller.md section 4)"/>
+        <Item name="STA" value="1" description="Super-twisting algorithm (thesis 5.1-5.2, docs/controller.md#sta)"/>
         <Item name="VGSTA" value="2" description="Variable-gain STA (thesis 5.15-5.24)"/>
         <Item name="CESTA" value="3" description="Certainty-equivalence STA with the sign-integral adaptation law (thesis 6.13, MIMO normalised form)"/>
-        <Item name="CESTA_L2" value="4" description="CESTA with the Lyapunov-2 adaptation law (thesis 6.3.1.2, spec CESTA_ALT)"/>
-        <Item name="ISM" value="5" description="Integral sliding mode (spec section 1 ISM formulation)"/>
-        <Item name="ISM_ADAPTIVE" value="6" description="ISM with the adaptive part (thesis 6.44-6.47, spec ISMA)"/>
+        <Item name="CESTA_L2" value="4" description="CESTA with the Lyapunov-2 adaptation law (thesis 6.3.1.2, docs/controller.md#cesta_l2)"/>
+        <Item name="ISM" value="5" description="Integral sliding mode (docs/controller.md#ism-formulation: the thesis (6.40) is degenerate)"/>
+        <Item name="ISM_ADAPTIVE" value="6" description="ISM with the adaptive part (thesis 6.44-6.47, docs/controller.md#ism_adaptive)"/>
         <Item name="PI" value="7" description="Decoupled PI baseline on the same W_c / p_em outputs"/>
       </Enumeration>
     </SimpleType>
@@ -63,7 +67,7 @@
     </SimpleType>
     <SimpleType name="SetpointSource">
       <Enumeration>
-        <Item name="MAP" value="1" description="lambda_O / x_egr set-points from the generated map (spec section 3)"/>
+        <Item name="MAP" value="1" description="lambda_O / x_egr set-points from the generated map (docs/controller.md#set-point-map)"/>
         <Item name="INPUTS" value="2" description="lambda_O / x_egr set-points from the inputs lambda_O_ref_in, x_egr_ref_in"/>
       </Enumeration>
     </SimpleType>
@@ -79,31 +83,31 @@
   <DefaultExperiment startTime="0" stopTime="10" stepSize="0.01"/>
   <ModelVariables>
     <ScalarVariable name="n_e" valueReference="100" description="Engine speed (exogenous); clamped to [500, 2000] rpm inside" causality="input" variability="continuous">
-      <Real unit="rpm" start="1500"/>
+      <Real unit="rpm" min="0" max="10000" start="1500"/>
     </ScalarVariable>
     <ScalarVariable name="u_delta" valueReference="101" description="Injected fuel per cycle and cylinder (exogenous); clamped to [1, 250] inside" causality="input" variability="continuous">
-      <Real unit="mg/cycle" start="120"/>
+      <Real unit="mg/cycle" min="0" max="1000" start="120"/>
     </ScalarVariable>
-    <ScalarVariable name="p_im" valueReference="102" description="Measured intake manifold pressure (clamped &gt;= 1.005 p_amb inside, spec section 8.10)" causality="input" variability="continuous">
-      <Real unit="Pa" start="160000"/>
+    <ScalarVariable name="p_im" valueReference="102" description="Measured intake manifold pressure (clamped &gt;= 1.005 p_amb inside, docs/controller.md#measurement-clamps)" causality="input" variability="continuous">
+      <Real unit="Pa" displayUnit="bar" min="1" max="5000000" start="209268.89"/>
     </ScalarVariable>
     <ScalarVariable name="p_em" valueReference="103" description="Measured exhaust manifold pressure (clamped &gt;= 1.001 p_amb inside)" causality="input" variability="continuous">
-      <Real unit="Pa" start="190000"/>
+      <Real unit="Pa" displayUnit="bar" min="1" max="5000000" start="259239.75"/>
     </ScalarVariable>
     <ScalarVariable name="W_c" valueReference="104" description="Measured compressor mass flow" causality="input" variability="continuous">
-      <Real unit="kg/s" start="0.25"/>
+      <Real unit="kg/s" displayUnit="g/s" min="0" max="10" start="0.25716058"/>
     </ScalarVariable>
     <ScalarVariable name="omega_t" valueReference="105" description="Turbocharger speed (for the eta_tm gain scheduling)" causality="input" variability="continuous">
-      <Real unit="rad/s" start="8000"/>
+      <Real unit="rad/s" displayUnit="rpm" min="0" max="50000" start="7818.8898"/>
     </ScalarVariable>
     <ScalarVariable name="T_em" valueReference="106" description="Exhaust manifold temperature (for k2, b and the inversions)" causality="input" variability="continuous">
-      <Real unit="K" start="750"/>
+      <Real unit="K" displayUnit="degC" min="1" max="3000" start="701.56974"/>
     </ScalarVariable>
     <ScalarVariable name="lambda_O_ref_in" valueReference="107" description="Oxygen/fuel ratio set-point, used when setpoint_source = INPUTS (clamped to [1, 20])" causality="input" variability="continuous">
-      <Real start="2"/>
+      <Real min="0" max="100" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="x_egr_ref_in" valueReference="108" description="EGR fraction set-point, used when setpoint_source = INPUTS (clamped to [0, 0.6])" causality="input" variability="continuous">
-      <Real start="0.25"/>
+      <Real min="0" max="0.99" start="0.25"/>
     </ScalarVariable>
     <ScalarVariable name="u_egr" valueReference="200" description="EGR valve command (0 closed), within [u_egr_min, u_egr_max]" causality="output" variability="continuous">
       <Real unit="%"/>
@@ -111,32 +115,32 @@
     <ScalarVariable name="u_vgt" valueReference="201" description="VGT command (0 closed), within [u_vgt_min, u_vgt_max]" causality="output" variability="continuous">
       <Real unit="%"/>
     </ScalarVariable>
-    <ScalarVariable name="lambda_O_ref" valueReference="202" description="lambda_O set-point in use" causality="output" variability="continuous">
+    <ScalarVariable name="lambda_O_ref" valueReference="202" description="lambda_O set-point in use" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="x_egr_ref" valueReference="203" description="x_egr set-point in use" causality="output" variability="continuous">
+    <ScalarVariable name="x_egr_ref" valueReference="203" description="x_egr set-point in use" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="W_c_ref" valueReference="204" description="Prefiltered compressor flow set-point W_c^d (spec section 1 set-point transform)" causality="output" variability="continuous">
-      <Real unit="kg/s"/>
+    <ScalarVariable name="W_c_ref" valueReference="204" description="Prefiltered compressor flow set-point W_c^d (docs/controller.md#set-point-transform)" causality="local" variability="continuous">
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
-    <ScalarVariable name="p_im_ref" valueReference="205" description="Prefiltered intake pressure set-point p_im^d (Newton on eta_vol)" causality="output" variability="continuous">
-      <Real unit="Pa"/>
+    <ScalarVariable name="p_im_ref" valueReference="205" description="Prefiltered intake pressure set-point p_im^d (Newton on eta_vol)" causality="local" variability="continuous">
+      <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
-    <ScalarVariable name="p_em_ref" valueReference="206" description="Prefiltered exhaust pressure set-point p_em^d (eta_cmt and T_em at the set-point)" causality="output" variability="continuous">
-      <Real unit="Pa"/>
+    <ScalarVariable name="p_em_ref" valueReference="206" description="Prefiltered exhaust pressure set-point p_em^d (eta_cmt and T_em at the set-point)" causality="local" variability="continuous">
+      <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
-    <ScalarVariable name="S_1" valueReference="207" description="Relative W_c tracking error (W_c - W_c_ref)/W_c_ref" causality="output" variability="continuous">
+    <ScalarVariable name="S_1" valueReference="207" description="Relative W_c tracking error (W_c - W_c_ref)/W_c_ref" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="S_2" valueReference="208" description="Relative p_em tracking error (p_em - p_em_ref)/p_em_ref" causality="output" variability="continuous">
+    <ScalarVariable name="S_2" valueReference="208" description="Relative p_em tracking error (p_em - p_em_ref)/p_em_ref" causality="local" variability="continuous">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="W_egr_dem" valueReference="209" description="Demanded (actual) EGR flow after reallocation" causality="output" variability="continuous">
-      <Real unit="kg/s"/>
+    <ScalarVariable name="W_egr_dem" valueReference="209" description="Demanded (actual) EGR flow after reallocation" causality="local" variability="continuous">
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
-    <ScalarVariable name="W_t_dem" valueReference="210" description="Demanded (actual) turbine flow after reallocation" causality="output" variability="continuous">
-      <Real unit="kg/s"/>
+    <ScalarVariable name="W_t_dem" valueReference="210" description="Demanded (actual) turbine flow after reallocation" causality="local" variability="continuous">
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="Delta_hat_egr" valueReference="211" description="EGR flow fault estimate (W_act = (1 + Delta) W_nom); 0 for non-adaptive algorithms" causality="output" variability="continuous">
       <Real/>
@@ -145,7 +149,7 @@
       <Real/>
     </ScalarVariable>
     <ScalarVariable name="leak_hat_egr" valueReference="213" description="Additive EGR leak estimate (regression of the intake-balance EGR flow excess on the nominal valve flow and a constant)" causality="output" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="fault_egr" valueReference="214" description="EGR flow fault detected (|Delta_hat_egr| &gt; threshold for the hold time, not gated)" causality="output" variability="discrete">
       <Boolean/>
@@ -156,10 +160,10 @@
     <ScalarVariable name="fault_leak" valueReference="216" description="Additive EGR leak detected (leak_hat_egr &gt; leak_threshold for the hold time)" causality="output" variability="discrete">
       <Boolean/>
     </ScalarVariable>
-    <ScalarVariable name="sat_egr" valueReference="217" description="EGR command saturated (demand outside [u_egr_min, u_egr_max])" causality="output" variability="discrete">
+    <ScalarVariable name="sat_egr" valueReference="217" description="EGR command saturated (demand outside [u_egr_min, u_egr_max])" causality="local" variability="discrete">
       <Boolean/>
     </ScalarVariable>
-    <ScalarVariable name="sat_vgt" valueReference="218" description="VGT command saturated" causality="output" variability="discrete">
+    <ScalarVariable name="sat_vgt" valueReference="218" description="VGT command saturated" causality="local" variability="discrete">
       <Boolean/>
     </ScalarVariable>
     <ScalarVariable name="u_delta_max" valueReference="219" description="Smoke limit: the largest fuel that keeps lambda_O &gt;= lambda_min for the oxygen the cylinders receive now (observer of the intake/exhaust oxygen fractions on the measured flows); a master applies min(driver fuel, u_delta_max) to the engine" causality="output" variability="continuous">
@@ -192,38 +196,38 @@
     <ScalarVariable name="algorithm" valueReference="300" description="Control algorithm" causality="parameter" variability="fixed">
       <Enumeration declaredType="Algorithm" start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="sample_period" valueReference="301" description="Controller sample period Ts (own sample clock t_k = t0 + k Ts), in [1e-4, 0.1] s" causality="parameter" variability="fixed">
-      <Real unit="s" min="0.0001" max="0.1" start="0.01"/>
+    <ScalarVariable name="algorithm_code" valueReference="362" description="Integer mirror of the Algorithm Enumeration (1 STA, 2 VGSTA, 3 CESTA, 4 CESTA_L2, 5 ISM, 6 ISM_ADAPTIVE, 7 PI) for importers without Enumeration support" causality="parameter" variability="fixed">
+      <Integer min="1" max="7" start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="discretisation" valueReference="302" description="Discretisation of the sliding-mode terms (spec section 6)" causality="parameter" variability="fixed">
+    <ScalarVariable name="discretisation" valueReference="302" description="Discretisation of the sliding-mode terms (docs/controller.md#discretisation)" causality="parameter" variability="fixed">
       <Enumeration declaredType="Discretisation" start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="discretisation_code" valueReference="363" description="Integer mirror of the Discretisation Enumeration (1 EULER, 2 BOUNDARY_LAYER, 3 IMPLICIT) for importers without Enumeration support" causality="parameter" variability="fixed">
+      <Integer min="1" max="3" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="setpoint_source" valueReference="303" description="Source of the lambda_O / x_egr set-points" causality="parameter" variability="fixed">
       <Enumeration declaredType="SetpointSource" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="algorithm_code" valueReference="362" description="Integer mirror of algorithm (1 STA, 2 VGSTA, 3 CESTA, 4 CESTA_L2, 5 ISM, 6 ISM_ADAPTIVE, 7 PI) for importers without Enumeration support" causality="parameter" variability="fixed">
-      <Integer min="1" max="7" start="4"/>
-    </ScalarVariable>
-    <ScalarVariable name="discretisation_code" valueReference="363" description="Integer mirror of discretisation (1 EULER, 2 BOUNDARY_LAYER, 3 IMPLICIT) for importers without Enumeration support" causality="parameter" variability="fixed">
-      <Integer min="1" max="3" start="2"/>
-    </ScalarVariable>
-    <ScalarVariable name="setpoint_source_code" valueReference="364" description="Integer mirror of setpoint_source (1 MAP, 2 INPUTS) for importers without Enumeration support" causality="parameter" variability="fixed">
+    <ScalarVariable name="setpoint_source_code" valueReference="364" description="Integer mirror of the SetpointSource Enumeration (1 MAP, 2 INPUTS) for importers without Enumeration support" causality="parameter" variability="fixed">
       <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="sample_period" valueReference="301" description="Controller sample period Ts (own sample clock t_k = t0 + k Ts), in [1e-4, 0.1] s" causality="parameter" variability="fixed">
+      <Real unit="s" min="0.0001" max="0.1" start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="eps_bl" valueReference="304" description="Boundary-layer width eps in normalised units (sign(s) -&gt; sat(s/eps))" causality="parameter" variability="fixed">
       <Real min="1e-5" max="10" start="0.05"/>
     </ScalarVariable>
-    <ScalarVariable name="tau" valueReference="305" description="Reduced-model turbo time constant tau (spec section 2: constant 0.08 s)" causality="parameter" variability="fixed">
+    <ScalarVariable name="tau" valueReference="305" description="Reduced-model turbo time constant tau (constant 0.08 s, docs/controller.md#reduced-model)" causality="parameter" variability="fixed">
       <Real unit="s" min="0.001" max="10" start="0.08"/>
     </ScalarVariable>
     <ScalarVariable name="tau_f" valueReference="306" description="Set-point prefilter time constant (derivative fed forward)" causality="parameter" variability="fixed">
       <Real unit="s" min="0.001" max="100" start="0.3"/>
     </ScalarVariable>
     <ScalarVariable name="w_scale" valueReference="307" description="Normalisation of s1 = (W_c - W_c_ref)/w_scale" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="0.0001" max="100" start="0.1"/>
+      <Real unit="kg/s" displayUnit="g/s" min="0.0001" max="100" start="0.1"/>
     </ScalarVariable>
     <ScalarVariable name="p_scale" valueReference="308" description="Normalisation of s2 = (p_em - p_em_ref)/p_scale" causality="parameter" variability="fixed">
-      <Real unit="Pa" min="100" max="100000000" start="100000"/>
+      <Real unit="Pa" displayUnit="bar" min="100" max="100000000" start="100000"/>
     </ScalarVariable>
     <ScalarVariable name="sta_k1[1]" valueReference="309" description="STA/CESTA gain k1 of the W_c channel (normalised)" causality="parameter" variability="fixed">
       <Real min="0.001" max="1000" start="3"/>
@@ -236,6 +240,18 @@
     </ScalarVariable>
     <ScalarVariable name="sta_k2[2]" valueReference="312" description="STA/CESTA gain k2 of the p_em channel" causality="parameter" variability="fixed">
       <Real min="0.001" max="1000" start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="cesta_k1[1]" valueReference="355" description="STA gain k1 of CESTA / CESTA_L2, W_c channel" causality="parameter" variability="fixed">
+      <Real min="0.001" max="1000" start="3.6"/>
+    </ScalarVariable>
+    <ScalarVariable name="cesta_k1[2]" valueReference="356" description="STA gain k1 of CESTA / CESTA_L2, p_em channel" causality="parameter" variability="fixed">
+      <Real min="0.001" max="1000" start="3.6"/>
+    </ScalarVariable>
+    <ScalarVariable name="cesta_k2[1]" valueReference="357" description="STA gain k2 of CESTA / CESTA_L2 (and K2 of the 6.13 law), W_c channel" causality="parameter" variability="fixed">
+      <Real min="0.001" max="1000" start="2.8"/>
+    </ScalarVariable>
+    <ScalarVariable name="cesta_k2[2]" valueReference="358" description="STA gain k2 of CESTA / CESTA_L2, p_em channel" causality="parameter" variability="fixed">
+      <Real min="0.001" max="1000" start="2.8"/>
     </ScalarVariable>
     <ScalarVariable name="vg_eps" valueReference="313" description="VGSTA epsilon (thesis 5.23)" causality="parameter" variability="fixed">
       <Real min="0.001" max="100" start="0.3"/>
@@ -263,6 +279,9 @@
     </ScalarVariable>
     <ScalarVariable name="ism_m" valueReference="321" description="ISM M" causality="parameter" variability="fixed">
       <Real min="0.001" max="1000" start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="isma_m" valueReference="359" description="M of ISM_ADAPTIVE" causality="parameter" variability="fixed">
+      <Real min="0.001" max="1000" start="2.75"/>
     </ScalarVariable>
     <ScalarVariable name="ism_sigma" valueReference="322" description="ISM sigma (leakage of the integral)" causality="parameter" variability="fixed">
       <Real unit="1/s" min="0" max="100" start="0.05"/>
@@ -307,13 +326,19 @@
       <Real unit="s" min="0" max="3600" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="leak_threshold" valueReference="336" description="Leak detection threshold on leak_hat_egr" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="1e-5" max="1" start="0.01"/>
+      <Real unit="kg/s" displayUnit="g/s" min="1e-5" max="1" start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="leak_window" valueReference="337" description="Forgetting window of the leak regression (excess EGR flow from the intake balance on nominal valve flow and a constant)" causality="parameter" variability="fixed">
       <Real unit="s" min="0.01" max="10000" start="10"/>
     </ScalarVariable>
     <ScalarVariable name="leak_ridge" valueReference="338" description="Ridge weight of the additive leak in the regression (prefers the multiplicative explanation when the data cannot tell them apart)" causality="parameter" variability="fixed">
       <Real min="0" max="100000000" start="100"/>
+    </ScalarVariable>
+    <ScalarVariable name="leak_delta_max" valueReference="360" description="The leak hypothesis needs the regression's multiplicative part |Delta_ls| &lt;= this" causality="parameter" variability="fixed">
+      <Real min="0.001" max="100" start="0.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="leak_reset" valueReference="361" description="Prediction error of the leak regression that restarts it (fault onset)" causality="parameter" variability="fixed">
+      <Real unit="kg/s" displayUnit="g/s" min="1e-5" max="10" start="0.008"/>
     </ScalarVariable>
     <ScalarVariable name="u_egr_min" valueReference="340" description="Lower EGR command limit" causality="parameter" variability="fixed">
       <Real unit="%" min="0" max="100" start="0"/>
@@ -333,7 +358,7 @@
     <ScalarVariable name="u_vgt_start" valueReference="345" description="Bumpless start VGT position" causality="parameter" variability="fixed">
       <Real unit="%" min="20" max="100" start="25"/>
     </ScalarVariable>
-    <ScalarVariable name="pem_bracket_min" valueReference="346" description="Lower clamp of the bracket in the p_em^d formula (spec section 1)" causality="parameter" variability="fixed">
+    <ScalarVariable name="pem_bracket_min" valueReference="346" description="Lower clamp of the bracket in the p_em^d formula (docs/controller.md#exhaust-pressure-set-point)" causality="parameter" variability="fixed">
       <Real min="0.001" max="0.99" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="step_n_e" valueReference="347" description="A change of n_e above this in one sample counts as a set-point step (FDI gating)" causality="parameter" variability="fixed">
@@ -360,27 +385,6 @@
     <ScalarVariable name="freeze_all" valueReference="354" description="Under saturation adapt only from the served row, and freeze both fault estimates during set-point transients" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="cesta_k1[1]" valueReference="355" description="STA gain k1 of CESTA / CESTA_L2, W_c channel" causality="parameter" variability="fixed">
-      <Real min="0.001" max="1000" start="3.6"/>
-    </ScalarVariable>
-    <ScalarVariable name="cesta_k1[2]" valueReference="356" description="STA gain k1 of CESTA / CESTA_L2, p_em channel" causality="parameter" variability="fixed">
-      <Real min="0.001" max="1000" start="3.6"/>
-    </ScalarVariable>
-    <ScalarVariable name="cesta_k2[1]" valueReference="357" description="STA gain k2 of CESTA / CESTA_L2 (and K2 of the 6.13 law), W_c channel" causality="parameter" variability="fixed">
-      <Real min="0.001" max="1000" start="2.8"/>
-    </ScalarVariable>
-    <ScalarVariable name="cesta_k2[2]" valueReference="358" description="STA gain k2 of CESTA / CESTA_L2, p_em channel" causality="parameter" variability="fixed">
-      <Real min="0.001" max="1000" start="2.8"/>
-    </ScalarVariable>
-    <ScalarVariable name="isma_m" valueReference="359" description="M of ISM_ADAPTIVE" causality="parameter" variability="fixed">
-      <Real min="0.001" max="1000" start="2.75"/>
-    </ScalarVariable>
-    <ScalarVariable name="leak_delta_max" valueReference="360" description="The leak hypothesis needs the regression's multiplicative part |Delta_ls| &lt;= this" causality="parameter" variability="fixed">
-      <Real min="0.001" max="100" start="0.5"/>
-    </ScalarVariable>
-    <ScalarVariable name="leak_reset" valueReference="361" description="Prediction error of the leak regression that restarts it (fault onset)" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="1e-5" max="10" start="0.008"/>
-    </ScalarVariable>
     <ScalarVariable name="lambda_min" valueReference="365" description="Smoke limit: lowest oxygen/fuel ratio lambda_O that the fuel limit u_delta_max allows" causality="parameter" variability="fixed">
       <Real min="1" max="5" start="1.2"/>
     </ScalarVariable>
@@ -390,23 +394,23 @@
     <ScalarVariable name="bumpless_v_max" valueReference="367" description="Bound of the start-up sdot that the bumpless integrator initialisation reproduces (normalised units/s); beyond it the start positions are taken as not the plant's" causality="parameter" variability="fixed">
       <Real min="0.001" max="1000" start="0.5"/>
     </ScalarVariable>
-    <ScalarVariable name="diag_tau" valueReference="370" description="Diagnosis residual filter time constant" causality="parameter" variability="fixed">
+    <ScalarVariable name="diag_tau" valueReference="370" description="Diagnosis residual filter time constant (docs/diagnosis.md)" causality="parameter" variability="fixed">
       <Real unit="s" min="0.02" max="2" start="0.2"/>
     </ScalarVariable>
     <ScalarVariable name="diag_drift[1]" valueReference="371" description="Diagnosis CUSUM drift of r_comp (largest fault-free residual level)" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="1e-6" max="1" start="0.002"/>
+      <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.002"/>
     </ScalarVariable>
     <ScalarVariable name="diag_drift[2]" valueReference="372" description="Diagnosis CUSUM drift of r_turbo (largest fault-free residual level)" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="1e-6" max="1" start="0.004"/>
+      <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.004"/>
     </ScalarVariable>
     <ScalarVariable name="diag_drift[3]" valueReference="373" description="Diagnosis CUSUM drift of r_turbo_map (largest fault-free residual level)" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="1e-6" max="1" start="0.004"/>
+      <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.004"/>
     </ScalarVariable>
     <ScalarVariable name="diag_drift[4]" valueReference="374" description="Diagnosis CUSUM drift of r_egr (largest fault-free residual level)" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="1e-6" max="1" start="0.003"/>
+      <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.003"/>
     </ScalarVariable>
     <ScalarVariable name="diag_drift[5]" valueReference="375" description="Diagnosis CUSUM drift of r_vgt (largest fault-free residual level)" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="1e-6" max="1" start="0.005"/>
+      <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.005"/>
     </ScalarVariable>
     <ScalarVariable name="diag_alarm[1]" valueReference="376" description="Diagnosis CUSUM threshold of r_comp [kg/s s]" causality="parameter" variability="fixed">
       <Real min="1e-6" max="1" start="0.001"/>
@@ -423,38 +427,14 @@
     <ScalarVariable name="diag_alarm[5]" valueReference="380" description="Diagnosis CUSUM threshold of r_vgt [kg/s s]" causality="parameter" variability="fixed">
       <Real min="1e-6" max="1" start="0.0025"/>
     </ScalarVariable>
-    <ScalarVariable name="diag_fit_sigma[1]" valueReference="381" description="Noise level of the filtered EGR path residual in the fault-model tests" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="1e-6" max="1" start="0.0008"/>
+    <ScalarVariable name="diag_fit_sigma[1]" valueReference="381" description="Noise level in the fault-model tests of the filtered EGR path residual" causality="parameter" variability="fixed">
+      <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.0008"/>
     </ScalarVariable>
-    <ScalarVariable name="diag_fit_sigma[2]" valueReference="382" description="Noise level of the filtered VGT path residual in the fault-model tests" causality="parameter" variability="fixed">
-      <Real unit="kg/s" min="1e-6" max="1" start="0.0015"/>
+    <ScalarVariable name="diag_fit_sigma[2]" valueReference="382" description="Noise level in the fault-model tests of the filtered VGT path residual" causality="parameter" variability="fixed">
+      <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.0015"/>
     </ScalarVariable>
     <ScalarVariable name="diag_ftc" valueReference="383" description="Diagnosis fault tolerance: an isolated sensor bias is removed from that measurement (virtual sensor), a stuck valve is held" causality="parameter" variability="fixed">
       <Boolean start="true"/>
-    </ScalarVariable>
-    <ScalarVariable name="diag_r_comp" valueReference="630" description="Diagnosis residual r_comp (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
-    </ScalarVariable>
-    <ScalarVariable name="diag_r_turbo" valueReference="631" description="Diagnosis residual r_turbo (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
-    </ScalarVariable>
-    <ScalarVariable name="diag_r_turbo_map" valueReference="632" description="Diagnosis residual r_turbo_map (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
-    </ScalarVariable>
-    <ScalarVariable name="diag_r_egr" valueReference="633" description="Diagnosis residual r_egr (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
-    </ScalarVariable>
-    <ScalarVariable name="diag_r_vgt" valueReference="634" description="Diagnosis residual r_vgt (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
-    </ScalarVariable>
-    <ScalarVariable name="diag_delta_egr" valueReference="635" description="Diagnosis estimate of the EGR flow gain fault (0 unless EGR_FLOW is isolated)" causality="local" variability="continuous">
-      <Real/>
-    </ScalarVariable>
-    <ScalarVariable name="diag_delta_vgt" valueReference="636" description="Diagnosis estimate of the VGT flow gain fault (0 unless VGT_FLOW is isolated)" causality="local" variability="continuous">
-      <Real/>
-    </ScalarVariable>
-    <ScalarVariable name="diag_leak" valueReference="637" description="Diagnosis estimate of the EGR leak (0 unless EGR_LEAK is isolated)" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
     </ScalarVariable>
     <ScalarVariable name="s1" valueReference="600" description="Normalised sliding variable s1" causality="local" variability="continuous">
       <Real/>
@@ -483,7 +463,7 @@
     <ScalarVariable name="a" valueReference="608" description="Reduced-model a (thesis 5.11)" causality="local" variability="continuous">
       <Real unit="1/s"/>
     </ScalarVariable>
-    <ScalarVariable name="b" valueReference="609" description="Reduced-model b (corrected, spec section 1)" causality="local" variability="continuous">
+    <ScalarVariable name="b" valueReference="609" description="Reduced-model b (corrected bracket, docs/controller.md#output-dynamics-bracket)" causality="local" variability="continuous">
       <Real unit="1/s"/>
     </ScalarVariable>
     <ScalarVariable name="k1_1" valueReference="610" description="k1 gain of row 1 in use (VGSTA variable gain)" causality="local" variability="continuous">
@@ -493,19 +473,19 @@
       <Real/>
     </ScalarVariable>
     <ScalarVariable name="W_c_ref_raw" valueReference="612" description="Unfiltered W_c^d" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="p_em_ref_raw" valueReference="613" description="Unfiltered p_em^d" causality="local" variability="continuous">
-      <Real unit="Pa"/>
+      <Real unit="Pa" displayUnit="bar"/>
     </ScalarVariable>
     <ScalarVariable name="W_egr_cmd" valueReference="614" description="Nominal EGR valve flow of the command" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="W_t_cmd" valueReference="615" description="Nominal turbine flow of the command" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="W_egr_meas" valueReference="616" description="EGR flow from the intake-manifold balance (filtered)" causality="local" variability="continuous">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" displayUnit="g/s"/>
     </ScalarVariable>
     <ScalarVariable name="fault_egr_type" valueReference="617" description="EGR fault type: +1 over-flow, -1 under-flow, 0 none" causality="local" variability="discrete">
       <Integer/>
@@ -519,58 +499,60 @@
     <ScalarVariable name="samples" valueReference="620" description="Number of controller samples taken" causality="local" variability="discrete">
       <Integer/>
     </ScalarVariable>
+    <ScalarVariable name="diag_r_comp" valueReference="630" description="Diagnosis residual r_comp (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
+      <Real unit="kg/s" displayUnit="g/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_r_turbo" valueReference="631" description="Diagnosis residual r_turbo (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
+      <Real unit="kg/s" displayUnit="g/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_r_turbo_map" valueReference="632" description="Diagnosis residual r_turbo_map (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
+      <Real unit="kg/s" displayUnit="g/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_r_egr" valueReference="633" description="Diagnosis residual r_egr (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
+      <Real unit="kg/s" displayUnit="g/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_r_vgt" valueReference="634" description="Diagnosis residual r_vgt (filtered, docs/diagnosis.md)" causality="local" variability="continuous">
+      <Real unit="kg/s" displayUnit="g/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_delta_egr" valueReference="635" description="Diagnosis estimate of the EGR flow gain fault (0 unless EGR_FLOW is isolated)" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_delta_vgt" valueReference="636" description="Diagnosis estimate of the VGT flow gain fault (0 unless VGT_FLOW is isolated)" causality="local" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="diag_leak" valueReference="637" description="Diagnosis estimate of the EGR leak (0 unless EGR_LEAK is isolated)" causality="local" variability="continuous">
+      <Real unit="kg/s" displayUnit="g/s"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="10"/>
-      <Unknown index="11"/>
-      <Unknown index="12"/>
-      <Unknown index="13"/>
-      <Unknown index="14"/>
-      <Unknown index="15"/>
-      <Unknown index="16"/>
-      <Unknown index="17"/>
-      <Unknown index="18"/>
-      <Unknown index="19"/>
-      <Unknown index="20"/>
-      <Unknown index="21"/>
-      <Unknown index="22"/>
-      <Unknown index="23"/>
-      <Unknown index="24"/>
-      <Unknown index="25"/>
-      <Unknown index="26"/>
-      <Unknown index="27"/>
-      <Unknown index="28"/>
-      <Unknown index="29"/>
-      <Unknown index="30"/>
-      <Unknown index="31"/>
-      <Unknown index="32"/>
-      <Unknown index="33"/>
-      <Unknown index="34"/>
-      <Unknown index="35"/>
-      <Unknown index="36"/>
-      <Unknown index="37"/>
+      <Unknown index="10" dependencies="" dependenciesKind=""/>
+      <Unknown index="11" dependencies="" dependenciesKind=""/>
+      <Unknown index="21" dependencies="" dependenciesKind=""/>
+      <Unknown index="22" dependencies="" dependenciesKind=""/>
+      <Unknown index="23" dependencies="" dependenciesKind=""/>
+      <Unknown index="24" dependencies="" dependenciesKind=""/>
+      <Unknown index="25" dependencies="" dependenciesKind=""/>
+      <Unknown index="26" dependencies="" dependenciesKind=""/>
+      <Unknown index="29" dependencies="" dependenciesKind=""/>
+      <Unknown index="30" dependencies="" dependenciesKind=""/>
+      <Unknown index="31" dependencies="" dependenciesKind=""/>
+      <Unknown index="32" dependencies="" dependenciesKind=""/>
+      <Unknown index="33" dependencies="" dependenciesKind=""/>
+      <Unknown index="34" dependencies="" dependenciesKind=""/>
+      <Unknown index="35" dependencies="" dependenciesKind=""/>
+      <Unknown index="36" dependencies="" dependenciesKind=""/>
+      <Unknown index="37" dependencies="" dependenciesKind=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="10"/>
       <Unknown index="11"/>
-      <Unknown index="12"/>
-      <Unknown index="13"/>
-      <Unknown index="14"/>
-      <Unknown index="15"/>
-      <Unknown index="16"/>
-      <Unknown index="17"/>
-      <Unknown index="18"/>
-      <Unknown index="19"/>
-      <Unknown index="20"/>
       <Unknown index="21"/>
       <Unknown index="22"/>
       <Unknown index="23"/>
       <Unknown index="24"/>
       <Unknown index="25"/>
       <Unknown index="26"/>
-      <Unknown index="27"/>
-      <Unknown index="28"/>
       <Unknown index="29"/>
       <Unknown index="30"/>
       <Unknown index="31"/>

@@ -71,6 +71,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "state",
         causality: Causality::Output,
         variability: Variability::Continuous,
+        depends_on: None,
         kind: Kind::Real { unit: Some("K"), min: None, max: None, get: |m| m.x, set: None },
     },
     Var {
@@ -79,6 +80,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "rate",
         causality: Causality::Parameter,
         variability: Variability::Fixed,
+        depends_on: None,
         kind: Kind::Real { unit: Some("1/s"), min: Some(0.0), max: Some(1e3), get: |m| m.k, set: Some(set_k) },
     },
     Var {
@@ -87,7 +89,8 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "input",
         causality: Causality::Input,
         variability: Variability::Continuous,
-        kind: Kind::Real { unit: None, min: None, max: None, get: |m| m.u, set: Some(set_u) },
+        depends_on: None,
+        kind: Kind::Real { unit: None, min: Some(-100.0), max: Some(100.0), get: |m| m.u, set: Some(set_u) },
     },
     Var {
         vr: 3,
@@ -95,6 +98,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "tunable",
         causality: Causality::Parameter,
         variability: Variability::Tunable,
+        depends_on: None,
         kind: Kind::Real {
             unit: None,
             min: None,
@@ -112,6 +116,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "an enumeration",
         causality: Causality::Parameter,
         variability: Variability::Fixed,
+        depends_on: None,
         kind: Kind::Enumeration {
             type_name: "Mode",
             items: &[("A", "first"), ("B", "second")],
@@ -128,6 +133,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "a boolean",
         causality: Causality::Parameter,
         variability: Variability::Fixed,
+        depends_on: None,
         kind: Kind::Boolean {
             get: |m| m.flag,
             set: Some(|m, v| {
@@ -142,6 +148,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "initial state",
         causality: Causality::Parameter,
         variability: Variability::Fixed,
+        depends_on: None,
         kind: Kind::Real { unit: Some("K"), min: None, max: None, get: |m| m.x0, set: Some(set_x0) },
     },
     Var {
@@ -150,6 +157,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "make doStep panic",
         causality: Causality::Parameter,
         variability: Variability::Tunable,
+        depends_on: None,
         kind: Kind::Boolean {
             get: |m| m.panic_in_step,
             set: Some(|m, v| {
@@ -164,6 +172,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "an integer",
         causality: Causality::Parameter,
         variability: Variability::Fixed,
+        depends_on: None,
         kind: Kind::Integer {
             min: Some(1),
             max: Some(10),
@@ -180,6 +189,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "gain * x",
         causality: Causality::Output,
         variability: Variability::Continuous,
+        depends_on: None,
         kind: Kind::Real { unit: None, min: None, max: None, get: |m| m.gain * m.x, set: None },
     },
     Var {
@@ -188,6 +198,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "1/x (infinite at x = 0)",
         causality: Causality::Output,
         variability: Variability::Continuous,
+        depends_on: None,
         kind: Kind::Real { unit: None, min: None, max: None, get: |m| 1.0 / m.x, set: None },
     },
     Var {
@@ -196,6 +207,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "make doStep return fmi2Warning without logging anything",
         causality: Causality::Parameter,
         variability: Variability::Tunable,
+        depends_on: None,
         kind: Kind::Boolean {
             get: |m| m.warn_silently,
             set: Some(|m, v| {
@@ -210,6 +222,7 @@ static VARS: &[Var<Dahlquist>] = &[
         description: "calculate_values calls",
         causality: Causality::Local,
         variability: Variability::Discrete,
+        depends_on: None,
         kind: Kind::Integer { min: None, max: None, get: |m| m.calculations as i32, set: None },
     },
 ];
@@ -395,6 +408,8 @@ fn settability_follows_the_phase() {
     assert!(last_error(&i).contains("fixed parameter"));
 }
 
+/// The input u declares max = 100: a finite value above it is not refused by the plumbing but
+/// passed to the model, which clamps it with a warning (FMI 2.0 §2.2.7).
 #[test]
 fn setter_warnings_become_fmi2warning_and_are_logged_verbatim() {
     let mut i = initialized();
@@ -794,6 +809,7 @@ static TINY_VARS: &[Var<Tiny>] = &[Var {
     description: "output",
     causality: Causality::Output,
     variability: Variability::Continuous,
+    depends_on: None,
     kind: Kind::Real { unit: None, min: None, max: None, get: |m| m.y, set: None },
 }];
 

@@ -1,5 +1,6 @@
 """Closed-loop co-simulation of DieselAirPath.fmu and AirPathFTC.fmu with fmpy, the thesis's
-drive profile and fault scenarios (spec controller.md §4), and the metrics of spec §5.
+drive profile and fault scenarios (docs/controller.md#evaluation-scenarios), and the metrics of
+docs/controller.md#evaluation-metrics.
 
     from dieselcosim import closed_loop, metrics, run_metrics
     r = closed_loop("CESTA_L2", "F1")
@@ -39,10 +40,10 @@ import numpy as np
 from .fmu import Fmu, fmu_path
 from .profiles import THESIS_SEGMENTS, DriveProfile, FastCycle
 
-#: Drive profile of spec §4: (duration [s], n_e [rpm], u_delta [mg/cycle]) segments.
+#: Drive profile of docs/controller.md#evaluation-scenarios: (duration [s], n_e [rpm], u_delta [mg/cycle]) segments.
 DRIVE_PROFILE = list(THESIS_SEGMENTS)
 
-#: Fault scenarios of spec §4 as plant parameters, with (actuator, onset, injected value) for
+#: Fault scenarios of docs/controller.md#evaluation-scenarios as plant parameters, with (actuator, onset, injected value) for
 #: the estimate checks; the leak is ("leak", onset, kg/s).
 SCENARIOS = {
     "F0": ({}, []),
@@ -56,6 +57,7 @@ SCENARIOS = {
 ALGORITHMS = ["STA", "VGSTA", "CESTA", "CESTA_L2", "ISM", "ISM_ADAPTIVE", "PI"]
 
 PLANT_TO_CTRL = ["p_im", "p_em", "W_c", "omega_t", "T_em"]
+# the controller signals logged (outputs and, read by name, the set-point and demand locals)
 CTRL_OUT = ["u_egr", "u_vgt", "lambda_O_ref", "x_egr_ref", "W_c_ref", "p_em_ref", "S_1", "S_2", "W_egr_dem",
             "W_t_dem", "Delta_hat_egr", "Delta_hat_vgt", "leak_hat_egr"]
 CTRL_FLAGS = ["fault_egr", "fault_vgt", "fault_leak", "sat_egr", "sat_vgt"]

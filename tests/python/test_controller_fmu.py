@@ -1,5 +1,5 @@
 """AirPathFTC.fmu: conformance and, in closed loop with DieselAirPath.fmu under fmpy
-co-simulation (10 ms), the acceptance criteria of issue #3 (spec controller.md §7)."""
+co-simulation (10 ms), the acceptance criteria of issue #3 (docs/controller.md#acceptance-criteria)."""
 
 import numpy as np
 import pytest
@@ -21,11 +21,18 @@ def test_interface_contract(ctrl_fmu):
     v = {x.name: x for x in md.modelVariables}
     for n in ["n_e", "u_delta", "p_im", "p_em", "W_c", "omega_t", "T_em", "lambda_O_ref_in", "x_egr_ref_in"]:
         assert v[n].causality == "input", n
-    for n in ["u_egr", "u_vgt", "lambda_O_ref", "x_egr_ref", "W_c_ref", "p_em_ref", "S_1", "S_2", "W_egr_dem",
-              "W_t_dem", "Delta_hat_egr", "Delta_hat_vgt", "leak_hat_egr"]:
+    outputs = ["u_egr", "u_vgt", "u_delta_max", "Delta_hat_egr", "Delta_hat_vgt", "leak_hat_egr"]
+    for n in outputs:
         assert v[n].causality == "output" and v[n].type == "Real", n
-    for n in ["fault_egr", "fault_vgt", "fault_leak", "sat_egr", "sat_vgt"]:
+    for n in ["fault_egr", "fault_vgt", "fault_leak"]:
         assert v[n].causality == "output" and v[n].type == "Boolean", n
+    # at most 17 outputs (fmpy --show-plot); the set-point, demand and saturation signals are locals
+    assert sorted(x.name for x in md.modelVariables if x.causality == "output") == sorted(
+        outputs + ["fault_egr", "fault_vgt", "fault_leak"])
+    for n in ["lambda_O_ref", "x_egr_ref", "W_c_ref", "p_im_ref", "p_em_ref", "S_1", "S_2", "W_egr_dem", "W_t_dem"]:
+        assert v[n].causality == "local" and v[n].type == "Real", n
+    for n in ["sat_egr", "sat_vgt"]:
+        assert v[n].causality == "local" and v[n].type == "Boolean", n
     assert v["algorithm"].type == "Enumeration"
     assert [i.name for i in v["algorithm"].declaredType.items] == ALGORITHMS
     assert v["sample_period"].start == "0.01"
@@ -104,7 +111,7 @@ def test_every_algorithm_runs_every_scenario_without_nan_deadlock_or_windup(clos
     assert m["finite"], "NaN/Inf in a signal"
     assert np.all((r["u_egr"] >= 0.0) & (r["u_egr"] <= 100.0))
     assert np.all((r["u_vgt"] >= 20.0) & (r["u_vgt"] <= 100.0))
-    # Dead-lock (spec §7, F2): both actuators saturated together must end by the next set-point
+    # Dead-lock (docs/controller.md#acceptance-criteria, F2): both actuators saturated together must end by the next set-point
     # step (+5 s to settle), or, in the last segment, before the end of the run.
     both = np.append(r["sat_egr"] & r["sat_vgt"], False)
     t = np.append(r["t"], r["t"][-1] + r["dt"])
@@ -117,7 +124,7 @@ def test_every_algorithm_runs_every_scenario_without_nan_deadlock_or_windup(clos
         limit = later[0] + 5.0 if len(later) else r["t"][-1]
         assert e0 <= limit, f"both actuators saturated from {s0:.2f} s to {e0:.2f} s (dead-lock)"
     # Wind-up: at the end of the last segment the loop is back near its set-points (W_c looser:
-    # under the F4 leak at 1200 rpm the EGR is closed and W_c cannot be fully tracked, spec §5).
+    # under the F4 leak at 1200 rpm the EGR is closed and W_c cannot be fully tracked, docs/controller.md#leak-estimator).
     last = r["t"] >= r["segments"][-1] + 15.0
     assert np.median(np.abs(r["p_em"][last] - r["p_em_ref"][last]) / r["p_em_ref"][last]) < 0.05
     assert np.median(np.abs(r["W_c"][last] - r["W_c_ref"][last]) / r["W_c_ref"][last]) < 0.12
@@ -186,3 +193,16 @@ def test_out_of_range_inputs_are_clamped_with_a_warning_and_nan_rejected(ctrl_fm
         with pytest.raises(FmiError):
             f.set(W_c=float("nan"))
         assert any(m[0] == "Error" and "W_c" in m[2] for m in f.messages)
+
+
+def test_default_experiment_alone_holds_the_operating_point_without_alarm(ctrl_fmu):
+    """Run alone with its start values (as `fmpy simulate` does): the inputs are the plant's
+    steady state under the controller's own commands, so the commands stay at their bumpless
+    start and no fault is flagged (before issue 13 item 3 the run saturated both actuators and
+    raised fault_leak)."""
+    from fmpy import simulate_fmu
+    r = simulate_fmu(str(ctrl_fmu))
+    assert r["time"][-1] == pytest.approx(10.0)
+    for flag in ("fault_egr", "fault_vgt", "fault_leak"):
+        assert not r[flag].any(), flag
+    assert np.ptp(r["u_egr"]) < 0.1 and np.ptp(r["u_vgt"]) < 0.1

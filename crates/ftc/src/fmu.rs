@@ -1,7 +1,9 @@
 //! The FMI binding of the controller: [`AirPathFTC`], its variable table (declared once: value
 //! references, names, units, descriptions, getters and setters) and `impl fmi2::Slave`.
 //!
-//! Value-reference ranges: 1xx inputs, 2xx outputs, 3xx parameters, 6xx locals.
+//! Value-reference ranges: 1xx inputs, 2xx outputs (at most 17, so that `fmpy simulate
+//! --show-plot` can plot them; the set-point, demand and saturation signals that were outputs
+//! are locals with their old value references), 3xx parameters, 6xx locals.
 //!
 //! **Sampling.** The FMU samples on its own clock t_k = t0 + k·Ts (k counted as an integer, so
 //! there is no drift): `fmi2DoStep(t, h)` processes every t_k with t ≤ t_k < t + h (tolerance
@@ -14,11 +16,11 @@
 
 use std::path::Path;
 
-use fmi2::{CallResult, Causality, Failure, Fmi2Res, Kind, Logger, ModelInfo, SetResult, Slave, Var, Variability};
+use fmi2::{CallResult, Failure, Fmi2Res, Logger, ModelInfo, Parameterised, SetResult, Slave, Var};
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, Measurements, Output};
-use crate::params::{Algorithm, Discretisation, Params, SetpointSource, range};
+use crate::params::Params;
 
 /// Relative tolerance of a sample instant at a step boundary: doStep(t, h) processes the
 /// t_k with t − tol ≤ t_k < t + h − tol, tol = SAMPLE_TOL·Ts.
@@ -34,6 +36,23 @@ pub const MAX_SAMPLES_PER_STEP: u64 = 100_000;
 pub fn time_limit(ts: f64) -> f64 {
     SAMPLE_TOL * ts / (8.0 * f64::EPSILON)
 }
+
+/// The start values of the inputs: DieselAirPath's steady state at n_e = 1500 rpm, u_delta =
+/// 120 mg/cycle under the default controller's own commands (u_egr = 40 %, u_vgt = 25 %: the
+/// state the reference run of `xtask::reference::controller_closed_loop` holds before its fault),
+/// so that the FMU run alone with its start values (the DefaultExperiment) shows the controller
+/// holding that operating point without a false alarm.
+pub const START_INPUTS: Measurements = Measurements {
+    n_e: 1500.0,
+    u_delta: 120.0,
+    p_im: 209268.89,
+    p_em: 259239.75,
+    W_c: 0.25716058,
+    omega_t: 7818.8898,
+    T_em: 701.56974,
+    lambda_O_ref_in: 2.0,
+    x_egr_ref_in: 0.25,
+};
 
 /// The AirPathFTC FMU: the controller, its parameters, the current inputs and the sample clock.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -55,7 +74,7 @@ impl AirPathFTC {
     fn new() -> Result<Self, String> {
         let params = Params::default();
         let ctl = Controller::new(params.clone(), airpath::Params::default())?;
-        Ok(AirPathFTC { params, ctl, y: Measurements::default(), t0: 0.0, k: 0, built: true, warned: 0 })
+        Ok(AirPathFTC { params, ctl, y: START_INPUTS, t0: 0.0, k: 0, built: true, warned: 0 })
     }
 
     fn out(&self) -> &Output {
@@ -125,15 +144,8 @@ impl AirPathFTC {
     /// Sets one input (finiteness is checked by the plumbing). A finite value outside the
     /// admissible range — e.g. the 0.0 a Jacobi master feeds before its first exchange — is
     /// clamped to the range with a warning, the first time for each input.
-    fn set_input(
-        &mut self,
-        idx: u32,
-        name: &str,
-        v: f64,
-        lo: f64,
-        hi: f64,
-        f: impl FnOnce(&mut Measurements, f64),
-    ) -> SetResult {
+    fn set_input(&mut self, idx: usize, v: f64, f: impl FnOnce(&mut Measurements, f64)) -> SetResult {
+        let (lo, hi) = INPUT_RANGES[idx];
         if v >= lo && v <= hi {
             f(&mut self.y, v);
             return Ok(None);
@@ -144,115 +156,30 @@ impl AirPathFTC {
             return Ok(None);
         }
         self.warned |= bit;
+        let name = SIGNALS[idx].name;
         Ok(Some(format!(
             "input {name} = {v} is outside its admissible range [{lo}, {hi}] and is clamped to it; warned once"
         )))
     }
 }
 
-macro_rules! input {
-    ($vr:expr, $name:expr, $field:ident, $lo:expr, $hi:expr, $unit:expr, $desc:expr) => {
-        Var {
-            vr: $vr,
-            name: $name,
-            description: $desc,
-            causality: Causality::Input,
-            variability: Variability::Continuous,
-            kind: Kind::Real {
-                unit: $unit,
-                min: None,
-                max: None,
-                get: |m: &AirPathFTC| m.y.$field,
-                set: Some(|m: &mut AirPathFTC, v| m.set_input($vr - 100, $name, v, $lo, $hi, |y, v| y.$field = v)),
-            },
-        }
-    };
-}
-
-macro_rules! output {
-    ($vr:expr, $name:expr, $field:ident, $unit:expr, $desc:expr) => {
-        Var {
-            vr: $vr,
-            name: $name,
-            description: $desc,
-            causality: Causality::Output,
-            variability: Variability::Continuous,
-            kind: Kind::Real { unit: $unit, min: None, max: None, get: |m: &AirPathFTC| m.out().$field, set: None },
-        }
-    };
-}
-
-macro_rules! bool_output {
-    ($vr:expr, $name:expr, $field:ident, $desc:expr) => {
-        Var {
-            vr: $vr,
-            name: $name,
-            description: $desc,
-            causality: Causality::Output,
-            variability: Variability::Discrete,
-            kind: Kind::Boolean { get: |m: &AirPathFTC| m.out().$field, set: None },
-        }
-    };
-}
-
-macro_rules! local {
-    ($vr:expr, $name:expr, $field:ident, $unit:expr, $desc:expr) => {
-        Var {
-            vr: $vr,
-            name: $name,
-            description: $desc,
-            causality: Causality::Local,
-            variability: Variability::Continuous,
-            kind: Kind::Real { unit: $unit, min: None, max: None, get: |m: &AirPathFTC| m.out().$field, set: None },
-        }
-    };
-}
-
-/// A fixed Real parameter (validated with the whole parameter set; undone if invalid).
-macro_rules! param {
-    ($vr:expr, $name:expr, [$($f:tt)+], $range:expr, $unit:expr, $desc:expr) => {
-        Var {
-            vr: $vr,
-            name: $name,
-            description: $desc,
-            causality: Causality::Parameter,
-            variability: Variability::Fixed,
-            kind: Kind::Real {
-                unit: $unit,
-                min: Some($range.0),
-                max: Some($range.1),
-                get: |m: &AirPathFTC| m.params.$($f)+,
-                set: Some(|m: &mut AirPathFTC, v| m.set_param(|p| p.$($f)+ = v)),
-            },
-        }
-    };
-}
-
-/// Items of the `Algorithm` enumeration (value = position + 1).
-pub const ALGORITHM_ITEMS: &[(&str, &str)] = &[
-    ("STA", "Super-twisting algorithm (thesis 5.1-5.2, spec controller.md section 4)"),
-    ("VGSTA", "Variable-gain STA (thesis 5.15-5.24)"),
-    ("CESTA", "Certainty-equivalence STA with the sign-integral adaptation law (thesis 6.13, MIMO normalised form)"),
-    ("CESTA_L2", "CESTA with the Lyapunov-2 adaptation law (thesis 6.3.1.2, spec CESTA_ALT)"),
-    ("ISM", "Integral sliding mode (spec section 1 ISM formulation)"),
-    ("ISM_ADAPTIVE", "ISM with the adaptive part (thesis 6.44-6.47, spec ISMA)"),
-    ("PI", "Decoupled PI baseline on the same W_c / p_em outputs"),
+/// The admissible range of each input, in value-reference order: the inputs are the first rows
+/// of [`SIGNALS`] (declared as min/max; a finite value outside is clamped to it, with a warning
+/// the first time).
+const INPUT_RANGES: [(f64, f64); 9] = [
+    (0.0, 10000.0), // n_e
+    (0.0, 1000.0),  // u_delta
+    (1.0, 5.0e6),   // p_im
+    (1.0, 5.0e6),   // p_em
+    (0.0, 10.0),    // W_c
+    (0.0, 50000.0), // omega_t
+    (1.0, 3000.0),  // T_em
+    (0.0, 100.0),   // lambda_O_ref_in
+    (0.0, 0.99),    // x_egr_ref_in
 ];
 
-/// Items of the `Discretisation` enumeration.
-pub const DISCRETISATION_ITEMS: &[(&str, &str)] = &[
-    ("EULER", "Explicit Euler with sign(s)"),
-    ("BOUNDARY_LAYER", "sign(s) replaced by sat(s/eps_bl)"),
-    ("IMPLICIT", "Implicit (Brogliato-Polyakov-Efimov) discretisation of the STA"),
-];
-
-/// Items of the `SetpointSource` enumeration.
-pub const SETPOINT_SOURCE_ITEMS: &[(&str, &str)] = &[
-    ("MAP", "lambda_O / x_egr set-points from the generated map (spec section 3)"),
-    ("INPUTS", "lambda_O / x_egr set-points from the inputs lambda_O_ref_in, x_egr_ref_in"),
-];
-
-/// Items of the `Diagnosis` enumeration (value = position + 1 = `diagnosis_code`).
+/// Items of the `Diagnosis` enumeration (value = position + 1 = `diagnosis_code`), in the
+/// order of [`crate::diagnosis::Class::ALL`].
 pub const DIAGNOSIS_ITEMS: &[(&str, &str)] = &[
     ("NONE", "No fault detected"),
     ("EGR_FLOW", "Multiplicative EGR flow fault"),
@@ -266,159 +193,227 @@ pub const DIAGNOSIS_ITEMS: &[(&str, &str)] = &[
     ("UNKNOWN", "A fault is detected but not (yet) isolated"),
 ];
 
-fn enum_index(v: i32, n: usize, name: &str) -> Result<usize, String> {
-    if v >= 1 && (v as usize) <= n { Ok(v as usize - 1) } else { Err(format!("{name} must be in 1..={n}, got {v}")) }
-}
-
-/// The variable table of AirPathFTC.fmu.
-pub static VARIABLES: &[Var<AirPathFTC>] = &[
-    input!(100, "n_e", n_e, 0.0, 10000.0, Some("rpm"), "Engine speed (exogenous); clamped to [500, 2000] rpm inside"),
-    input!(
+/// Inputs, outputs and the 2xx locals. The outputs are computed at the samples inside
+/// `fmi2DoStep` only: none depends directly on an input (tested:
+/// `outputs_have_no_direct_feedthrough`).
+const SIGNALS: &[Var<AirPathFTC>] = &[
+    Var::input(
+        100,
+        "n_e",
+        Some("rpm"),
+        Some(INPUT_RANGES[0]),
+        |m| m.y.n_e,
+        |m, v| m.set_input(0, v, |y, v| y.n_e = v),
+        "Engine speed (exogenous); clamped to [500, 2000] rpm inside",
+    ),
+    Var::input(
         101,
         "u_delta",
-        u_delta,
-        0.0,
-        1000.0,
         Some("mg/cycle"),
-        "Injected fuel per cycle and cylinder (exogenous); clamped to [1, 250] inside"
+        Some(INPUT_RANGES[1]),
+        |m| m.y.u_delta,
+        |m, v| m.set_input(1, v, |y, v| y.u_delta = v),
+        "Injected fuel per cycle and cylinder (exogenous); clamped to [1, 250] inside",
     ),
-    input!(
+    Var::input(
         102,
         "p_im",
-        p_im,
-        1.0,
-        5.0e6,
         Some("Pa"),
-        "Measured intake manifold pressure (clamped >= 1.005 p_amb inside, spec section 8.10)"
+        Some(INPUT_RANGES[2]),
+        |m| m.y.p_im,
+        |m, v| m.set_input(2, v, |y, v| y.p_im = v),
+        "Measured intake manifold pressure (clamped >= 1.005 p_amb inside, docs/controller.md#measurement-clamps)",
     ),
-    input!(
+    Var::input(
         103,
         "p_em",
-        p_em,
-        1.0,
-        5.0e6,
         Some("Pa"),
-        "Measured exhaust manifold pressure (clamped >= 1.001 p_amb inside)"
+        Some(INPUT_RANGES[3]),
+        |m| m.y.p_em,
+        |m, v| m.set_input(3, v, |y, v| y.p_em = v),
+        "Measured exhaust manifold pressure (clamped >= 1.001 p_amb inside)",
     ),
-    input!(104, "W_c", W_c, 0.0, 10.0, Some("kg/s"), "Measured compressor mass flow"),
-    input!(105, "omega_t", omega_t, 0.0, 50000.0, Some("rad/s"), "Turbocharger speed (for the eta_tm gain scheduling)"),
-    input!(106, "T_em", T_em, 1.0, 3000.0, Some("K"), "Exhaust manifold temperature (for k2, b and the inversions)"),
-    input!(
+    Var::input(
+        104,
+        "W_c",
+        Some("kg/s"),
+        Some(INPUT_RANGES[4]),
+        |m| m.y.W_c,
+        |m, v| m.set_input(4, v, |y, v| y.W_c = v),
+        "Measured compressor mass flow",
+    ),
+    Var::input(
+        105,
+        "omega_t",
+        Some("rad/s"),
+        Some(INPUT_RANGES[5]),
+        |m| m.y.omega_t,
+        |m, v| m.set_input(5, v, |y, v| y.omega_t = v),
+        "Turbocharger speed (for the eta_tm gain scheduling)",
+    ),
+    Var::input(
+        106,
+        "T_em",
+        Some("K"),
+        Some(INPUT_RANGES[6]),
+        |m| m.y.T_em,
+        |m, v| m.set_input(6, v, |y, v| y.T_em = v),
+        "Exhaust manifold temperature (for k2, b and the inversions)",
+    ),
+    Var::input(
         107,
         "lambda_O_ref_in",
-        lambda_O_ref_in,
-        0.0,
-        100.0,
         None,
-        "Oxygen/fuel ratio set-point, used when setpoint_source = INPUTS (clamped to [1, 20])"
+        Some(INPUT_RANGES[7]),
+        |m| m.y.lambda_O_ref_in,
+        |m, v| m.set_input(7, v, |y, v| y.lambda_O_ref_in = v),
+        "Oxygen/fuel ratio set-point, used when setpoint_source = INPUTS (clamped to [1, 20])",
     ),
-    input!(
+    Var::input(
         108,
         "x_egr_ref_in",
-        x_egr_ref_in,
-        0.0,
-        0.99,
         None,
-        "EGR fraction set-point, used when setpoint_source = INPUTS (clamped to [0, 0.6])"
+        Some(INPUT_RANGES[8]),
+        |m| m.y.x_egr_ref_in,
+        |m, v| m.set_input(8, v, |y, v| y.x_egr_ref_in = v),
+        "EGR fraction set-point, used when setpoint_source = INPUTS (clamped to [0, 0.6])",
     ),
-    output!(200, "u_egr", u_egr, Some("%"), "EGR valve command (0 closed), within [u_egr_min, u_egr_max]"),
-    output!(201, "u_vgt", u_vgt, Some("%"), "VGT command (0 closed), within [u_vgt_min, u_vgt_max]"),
-    output!(202, "lambda_O_ref", lambda_O_ref, None, "lambda_O set-point in use"),
-    output!(203, "x_egr_ref", x_egr_ref, None, "x_egr set-point in use"),
-    output!(
+    Var::output(
+        200,
+        "u_egr",
+        Some("%"),
+        |m: &AirPathFTC| m.out().u_egr,
+        "EGR valve command (0 closed), within [u_egr_min, u_egr_max]",
+    )
+    .depends_on(&[]),
+    Var::output(201, "u_vgt", Some("%"), |m: &AirPathFTC| m.out().u_vgt, "VGT command (0 closed), within [u_vgt_min, u_vgt_max]")
+    .depends_on(&[]),
+    Var::local(202, "lambda_O_ref", None, |m| m.out().lambda_O_ref, "lambda_O set-point in use"),
+    Var::local(203, "x_egr_ref", None, |m| m.out().x_egr_ref, "x_egr set-point in use"),
+    Var::local(
         204,
         "W_c_ref",
-        W_c_ref,
         Some("kg/s"),
-        "Prefiltered compressor flow set-point W_c^d (spec section 1 set-point transform)"
+        |m| m.out().W_c_ref,
+        "Prefiltered compressor flow set-point W_c^d (docs/controller.md#set-point-transform)",
     ),
-    output!(205, "p_im_ref", p_im_ref, Some("Pa"), "Prefiltered intake pressure set-point p_im^d (Newton on eta_vol)"),
-    output!(
+    Var::local(
+        205,
+        "p_im_ref",
+        Some("Pa"),
+        |m| m.out().p_im_ref,
+        "Prefiltered intake pressure set-point p_im^d (Newton on eta_vol)",
+    ),
+    Var::local(
         206,
         "p_em_ref",
-        p_em_ref,
         Some("Pa"),
-        "Prefiltered exhaust pressure set-point p_em^d (eta_cmt and T_em at the set-point)"
+        |m| m.out().p_em_ref,
+        "Prefiltered exhaust pressure set-point p_em^d (eta_cmt and T_em at the set-point)",
     ),
-    output!(207, "S_1", S_1, None, "Relative W_c tracking error (W_c - W_c_ref)/W_c_ref"),
-    output!(208, "S_2", S_2, None, "Relative p_em tracking error (p_em - p_em_ref)/p_em_ref"),
-    output!(209, "W_egr_dem", W_egr_dem, Some("kg/s"), "Demanded (actual) EGR flow after reallocation"),
-    output!(210, "W_t_dem", W_t_dem, Some("kg/s"), "Demanded (actual) turbine flow after reallocation"),
-    output!(
+    Var::local(207, "S_1", None, |m| m.out().S_1, "Relative W_c tracking error (W_c - W_c_ref)/W_c_ref"),
+    Var::local(208, "S_2", None, |m| m.out().S_2, "Relative p_em tracking error (p_em - p_em_ref)/p_em_ref"),
+    Var::local(209, "W_egr_dem", Some("kg/s"), |m| m.out().W_egr_dem, "Demanded (actual) EGR flow after reallocation"),
+    Var::local(210, "W_t_dem", Some("kg/s"), |m| m.out().W_t_dem, "Demanded (actual) turbine flow after reallocation"),
+    Var::output(
         211,
         "Delta_hat_egr",
-        Delta_hat_egr,
         None,
-        "EGR flow fault estimate (W_act = (1 + Delta) W_nom); 0 for non-adaptive algorithms"
-    ),
-    output!(212, "Delta_hat_vgt", Delta_hat_vgt, None, "VGT flow fault estimate; 0 for non-adaptive algorithms"),
-    output!(
+        |m: &AirPathFTC| m.out().Delta_hat_egr,
+        "EGR flow fault estimate (W_act = (1 + Delta) W_nom); 0 for non-adaptive algorithms",
+    )
+    .depends_on(&[]),
+    Var::output(
+        212,
+        "Delta_hat_vgt",
+        None,
+        |m: &AirPathFTC| m.out().Delta_hat_vgt,
+        "VGT flow fault estimate; 0 for non-adaptive algorithms",
+    )
+    .depends_on(&[]),
+    Var::output(
         213,
         "leak_hat_egr",
-        leak_hat_egr,
         Some("kg/s"),
-        "Additive EGR leak estimate (regression of the intake-balance EGR flow excess on the nominal valve flow and a constant)"
-    ),
-    bool_output!(
+        |m: &AirPathFTC| m.out().leak_hat_egr,
+        "Additive EGR leak estimate (regression of the intake-balance EGR flow excess on the nominal valve flow and a constant)",
+    )
+    .depends_on(&[]),
+    Var::bool_output(
         214,
         "fault_egr",
-        fault_egr,
-        "EGR flow fault detected (|Delta_hat_egr| > threshold for the hold time, not gated)"
-    ),
-    bool_output!(215, "fault_vgt", fault_vgt, "VGT flow fault detected"),
-    bool_output!(
+        |m: &AirPathFTC| m.out().fault_egr,
+        "EGR flow fault detected (|Delta_hat_egr| > threshold for the hold time, not gated)",
+    )
+    .depends_on(&[]),
+    Var::bool_output(215, "fault_vgt", |m: &AirPathFTC| m.out().fault_vgt, "VGT flow fault detected")
+    .depends_on(&[]),
+    Var::bool_output(
         216,
         "fault_leak",
-        fault_leak,
-        "Additive EGR leak detected (leak_hat_egr > leak_threshold for the hold time)"
+        |m: &AirPathFTC| m.out().fault_leak,
+        "Additive EGR leak detected (leak_hat_egr > leak_threshold for the hold time)",
+    )
+    .depends_on(&[]),
+    Var::bool_local(
+        217,
+        "sat_egr",
+        |m| m.out().sat_egr,
+        "EGR command saturated (demand outside [u_egr_min, u_egr_max])",
     ),
-    bool_output!(217, "sat_egr", sat_egr, "EGR command saturated (demand outside [u_egr_min, u_egr_max])"),
-    bool_output!(218, "sat_vgt", sat_vgt, "VGT command saturated"),
-    output!(
+    Var::bool_local(218, "sat_vgt", |m| m.out().sat_vgt, "VGT command saturated"),
+    Var::output(
         219,
         "u_delta_max",
-        u_delta_max,
         Some("mg/cycle"),
-        "Smoke limit: the largest fuel that keeps lambda_O >= lambda_min for the oxygen the cylinders receive now (observer of the intake/exhaust oxygen fractions on the measured flows); a master applies min(driver fuel, u_delta_max) to the engine"
-    ),
-    // Diagnosis outputs (issue 10; docs/diagnosis.md).
-    bool_output!(
+        |m: &AirPathFTC| m.out().u_delta_max,
+        "Smoke limit: the largest fuel that keeps lambda_O >= lambda_min for the oxygen the cylinders receive now (observer of the intake/exhaust oxygen fractions on the measured flows); a master applies min(driver fuel, u_delta_max) to the engine",
+    )
+    .depends_on(&[]),
+    // Diagnosis outputs (docs/diagnosis.md).
+    Var::bool_output(
         220,
         "fault_egr_stuck",
-        fault_egr_stuck,
-        "EGR valve stuck isolated (detectable only once the command moves away from the stuck position); the valve is then held"
-    ),
-    bool_output!(
+        |m: &AirPathFTC| m.out().fault_egr_stuck,
+        "EGR valve stuck isolated (detectable only once the command moves away from the stuck position); the valve is then held",
+    )
+    .depends_on(&[]),
+    Var::bool_output(
         221,
         "fault_vgt_stuck",
-        fault_vgt_stuck,
-        "VGT stuck isolated (detectable only once the command moves away from the stuck position); the VGT is then held"
-    ),
-    bool_output!(
+        |m: &AirPathFTC| m.out().fault_vgt_stuck,
+        "VGT stuck isolated (detectable only once the command moves away from the stuck position); the VGT is then held",
+    )
+    .depends_on(&[]),
+    Var::bool_output(
         222,
         "fault_sensor_p_im",
-        fault_sensor_p_im,
-        "Bias of the p_im sensor isolated; the controller then uses p_im - sensor_bias_hat"
-    ),
-    bool_output!(
+        |m: &AirPathFTC| m.out().fault_sensor_p_im,
+        "Bias of the p_im sensor isolated; the controller then uses p_im - sensor_bias_hat",
+    )
+    .depends_on(&[]),
+    Var::bool_output(
         223,
         "fault_sensor_p_em",
-        fault_sensor_p_em,
-        "Bias of the p_em sensor isolated; the controller then uses p_em - sensor_bias_hat"
-    ),
-    bool_output!(
+        |m: &AirPathFTC| m.out().fault_sensor_p_em,
+        "Bias of the p_em sensor isolated; the controller then uses p_em - sensor_bias_hat",
+    )
+    .depends_on(&[]),
+    Var::bool_output(
         224,
         "fault_sensor_W_c",
-        fault_sensor_W_c,
-        "Bias of the W_c sensor isolated; the controller then uses W_c - sensor_bias_hat"
-    ),
+        |m: &AirPathFTC| m.out().fault_sensor_W_c,
+        "Bias of the W_c sensor isolated; the controller then uses W_c - sensor_bias_hat",
+    )
+    .depends_on(&[]),
     Var {
         vr: 225,
         name: "diagnosis",
         description: "Isolated fault class (UNKNOWN: detected, not yet isolable; see docs/diagnosis.md)",
-        causality: Causality::Output,
-        variability: Variability::Discrete,
-        kind: Kind::Enumeration {
+        causality: fmi2::Causality::Output,
+        variability: fmi2::Variability::Discrete,
+        depends_on: Some(&[]),
+        kind: fmi2::Kind::Enumeration {
             type_name: "Diagnosis",
             items: DIAGNOSIS_ITEMS,
             get: |m: &AirPathFTC| m.out().diagnosis_code,
@@ -429,606 +424,150 @@ pub static VARIABLES: &[Var<AirPathFTC>] = &[
         vr: 226,
         name: "diagnosis_code",
         description: "Integer mirror of diagnosis (1 NONE, 2 EGR_FLOW, 3 VGT_FLOW, 4 EGR_LEAK, 5 EGR_STUCK, 6 VGT_STUCK, 7 SENSOR_P_IM, 8 SENSOR_P_EM, 9 SENSOR_W_C, 10 UNKNOWN) for importers without Enumeration support",
-        causality: Causality::Output,
-        variability: Variability::Discrete,
-        kind: Kind::Integer { min: Some(1), max: Some(10), get: |m: &AirPathFTC| m.out().diagnosis_code, set: None },
+        causality: fmi2::Causality::Output,
+        variability: fmi2::Variability::Discrete,
+        depends_on: Some(&[]),
+        kind: fmi2::Kind::Integer { min: Some(1), max: Some(10), get: |m: &AirPathFTC| m.out().diagnosis_code, set: None },
     },
-    output!(
+    Var::output(
         227,
         "sensor_bias_hat",
-        sensor_bias_hat,
         None,
-        "Estimated bias of the isolated sensor in that sensor's unit (Pa for p_im and p_em, kg/s for W_c); 0 when no sensor fault is isolated"
+        |m: &AirPathFTC| m.out().sensor_bias_hat,
+        "Estimated bias of the isolated sensor in that sensor's unit (Pa for p_im and p_em, kg/s for W_c); 0 when no sensor fault is isolated",
+    )
+    .depends_on(&[]),
+];
+
+/// Locals (value references 6xx).
+const LOCALS: &[Var<AirPathFTC>] = &[
+    Var::local(600, "s1", None, |m| m.out().s1, "Normalised sliding variable s1"),
+    Var::local(601, "s2", None, |m| m.out().s2, "Normalised sliding variable s2"),
+    Var::local(602, "z1", None, |m| m.out().z1, "Integrator state of row 1 (STA z, ISM z_I or PI)"),
+    Var::local(603, "z2", None, |m| m.out().z2, "Integrator state of row 2"),
+    Var::local(604, "v1", None, |m| m.out().v1, "Desired ds1/dt (normalised)"),
+    Var::local(605, "v2", None, |m| m.out().v2, "Desired ds2/dt (normalised)"),
+    Var::local(606, "eta_cmt", None, |m| m.out().eta_cmt, "Scheduled eta_c eta_tm on the measured signals"),
+    Var::local(607, "eta_cmt_ref", None, |m| m.out().eta_cmt_ref, "eta_c eta_tm at the set-point"),
+    Var::local(608, "a", Some("1/s"), |m| m.out().a, "Reduced-model a (thesis 5.11)"),
+    Var::local(
+        609,
+        "b",
+        Some("1/s"),
+        |m| m.out().b,
+        "Reduced-model b (corrected bracket, docs/controller.md#output-dynamics-bracket)",
     ),
-    Var {
-        vr: 300,
-        name: "algorithm",
-        description: "Control algorithm",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Enumeration {
-            type_name: "Algorithm",
-            items: ALGORITHM_ITEMS,
-            get: |m: &AirPathFTC| Algorithm::ALL.iter().position(|a| *a == m.params.algorithm).unwrap_or(0) as i32 + 1,
-            set: Some(|m: &mut AirPathFTC, v| {
-                let i = enum_index(v, Algorithm::ALL.len(), "algorithm")?;
-                m.set_param(|p| p.algorithm = Algorithm::ALL[i])
-            }),
-        },
-    },
-    param!(
-        301,
-        "sample_period",
-        [sample_period],
-        range::SAMPLE_PERIOD,
-        Some("s"),
-        "Controller sample period Ts (own sample clock t_k = t0 + k Ts), in [1e-4, 0.1] s"
-    ),
-    Var {
-        vr: 302,
-        name: "discretisation",
-        description: "Discretisation of the sliding-mode terms (spec section 6)",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Enumeration {
-            type_name: "Discretisation",
-            items: DISCRETISATION_ITEMS,
-            get: |m: &AirPathFTC| {
-                Discretisation::ALL.iter().position(|a| *a == m.params.discretisation).unwrap_or(0) as i32 + 1
-            },
-            set: Some(|m: &mut AirPathFTC, v| {
-                let i = enum_index(v, Discretisation::ALL.len(), "discretisation")?;
-                m.set_param(|p| p.discretisation = Discretisation::ALL[i])
-            }),
-        },
-    },
-    Var {
-        vr: 303,
-        name: "setpoint_source",
-        description: "Source of the lambda_O / x_egr set-points",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Enumeration {
-            type_name: "SetpointSource",
-            items: SETPOINT_SOURCE_ITEMS,
-            get: |m: &AirPathFTC| if m.params.setpoint_source == SetpointSource::Map { 1 } else { 2 },
-            set: Some(|m: &mut AirPathFTC, v| {
-                let i = enum_index(v, 2, "setpoint_source")?;
-                m.set_param(|p| p.setpoint_source = if i == 0 { SetpointSource::Map } else { SetpointSource::Inputs })
-            }),
-        },
-    },
-    // Integer mirrors of the three Enumerations, for importers that ignore Enumeration
-    // variables (the FMI Library used by libcosim/OSP: "FMI 2.0 Enumeration variable type not
-    // supported, variable ... will be ignored"). Same values, same field.
-    Var {
-        vr: 362,
-        name: "algorithm_code",
-        description: "Integer mirror of algorithm (1 STA, 2 VGSTA, 3 CESTA, 4 CESTA_L2, 5 ISM, 6 ISM_ADAPTIVE, 7 PI) for importers without Enumeration support",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Integer {
-            min: Some(1),
-            max: Some(7),
-            get: |m: &AirPathFTC| Algorithm::ALL.iter().position(|a| *a == m.params.algorithm).unwrap_or(0) as i32 + 1,
-            set: Some(|m: &mut AirPathFTC, v| {
-                let i = enum_index(v, Algorithm::ALL.len(), "algorithm_code")?;
-                m.set_param(|p| p.algorithm = Algorithm::ALL[i])
-            }),
-        },
-    },
-    Var {
-        vr: 363,
-        name: "discretisation_code",
-        description: "Integer mirror of discretisation (1 EULER, 2 BOUNDARY_LAYER, 3 IMPLICIT) for importers without Enumeration support",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Integer {
-            min: Some(1),
-            max: Some(3),
-            get: |m: &AirPathFTC| {
-                Discretisation::ALL.iter().position(|a| *a == m.params.discretisation).unwrap_or(0) as i32 + 1
-            },
-            set: Some(|m: &mut AirPathFTC, v| {
-                let i = enum_index(v, Discretisation::ALL.len(), "discretisation_code")?;
-                m.set_param(|p| p.discretisation = Discretisation::ALL[i])
-            }),
-        },
-    },
-    Var {
-        vr: 364,
-        name: "setpoint_source_code",
-        description: "Integer mirror of setpoint_source (1 MAP, 2 INPUTS) for importers without Enumeration support",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Integer {
-            min: Some(1),
-            max: Some(2),
-            get: |m: &AirPathFTC| if m.params.setpoint_source == SetpointSource::Map { 1 } else { 2 },
-            set: Some(|m: &mut AirPathFTC, v| {
-                let i = enum_index(v, 2, "setpoint_source_code")?;
-                m.set_param(|p| p.setpoint_source = if i == 0 { SetpointSource::Map } else { SetpointSource::Inputs })
-            }),
-        },
-    },
-    param!(
-        304,
-        "eps_bl",
-        [eps_bl],
-        range::EPS_BL,
-        None,
-        "Boundary-layer width eps in normalised units (sign(s) -> sat(s/eps))"
-    ),
-    param!(
-        305,
-        "tau",
-        [tau],
-        range::TAU,
-        Some("s"),
-        "Reduced-model turbo time constant tau (spec section 2: constant 0.08 s)"
-    ),
-    param!(
-        306,
-        "tau_f",
-        [tau_f],
-        range::TAU_F,
-        Some("s"),
-        "Set-point prefilter time constant (derivative fed forward)"
-    ),
-    param!(307, "w_scale", [w_scale], range::W_SCALE, Some("kg/s"), "Normalisation of s1 = (W_c - W_c_ref)/w_scale"),
-    param!(308, "p_scale", [p_scale], range::P_SCALE, Some("Pa"), "Normalisation of s2 = (p_em - p_em_ref)/p_scale"),
-    param!(309, "sta_k1[1]", [sta_k1[0]], range::GAIN, None, "STA/CESTA gain k1 of the W_c channel (normalised)"),
-    param!(310, "sta_k1[2]", [sta_k1[1]], range::GAIN, None, "STA/CESTA gain k1 of the p_em channel"),
-    param!(311, "sta_k2[1]", [sta_k2[0]], range::GAIN, None, "STA/CESTA gain k2 of the W_c channel"),
-    param!(312, "sta_k2[2]", [sta_k2[1]], range::GAIN, None, "STA/CESTA gain k2 of the p_em channel"),
-    param!(313, "vg_eps", [vg_eps], range::VG_EPS_BETA, None, "VGSTA epsilon (thesis 5.23)"),
-    param!(314, "vg_beta", [vg_beta], range::VG_EPS_BETA, None, "VGSTA beta (thesis 5.23)"),
-    param!(315, "vg_delta", [vg_delta], range::GAIN, None, "VGSTA delta (thesis 5.23)"),
-    param!(316, "vg_k3", [vg_k3], range::GAIN0, None, "VGSTA linear gain k3 (thesis 5.16)"),
-    param!(317, "vg_delta_bar[1]", [vg_delta_bar[0]], range::VG_DELTA_BAR, None, "VGSTA EGR fault bound in rho2"),
-    param!(318, "vg_delta_bar[2]", [vg_delta_bar[1]], range::VG_DELTA_BAR, None, "VGSTA VGT fault bound in rho2"),
-    param!(319, "vg_k1_max", [vg_k1_max], range::VG_K1_MAX, None, "Cap of the VGSTA gain k1"),
-    param!(320, "ism_lambda", [ism_lambda], range::GAIN, Some("1/s"), "ISM Lambda"),
-    param!(321, "ism_m", [ism_m], range::GAIN, None, "ISM M"),
-    param!(322, "ism_sigma", [ism_sigma], range::ISM_SIGMA, Some("1/s"), "ISM sigma (leakage of the integral)"),
-    param!(323, "pi_kp[1]", [pi_kp[0]], range::GAIN0, Some("1/s"), "PI proportional gain, W_c channel"),
-    param!(324, "pi_kp[2]", [pi_kp[1]], range::GAIN0, Some("1/s"), "PI proportional gain, p_em channel"),
-    param!(325, "pi_ki[1]", [pi_ki[0]], range::GAIN0, None, "PI integral gain, W_c channel [1/s2]"),
-    param!(326, "pi_ki[2]", [pi_ki[1]], range::GAIN0, None, "PI integral gain, p_em channel [1/s2]"),
-    param!(327, "gamma[1]", [gamma[0]], range::GAIN0, Some("1/s"), "Adaptation gain of Delta_hat_egr (normalised law)"),
-    param!(328, "gamma[2]", [gamma[1]], range::GAIN0, Some("1/s"), "Adaptation gain of Delta_hat_vgt"),
-    param!(329, "phi0", [phi0], range::PHI0, None, "Regressor normalisation phi0"),
-    param!(330, "delta_min", [delta_min], range::DELTA_MIN, None, "Projection lower bound of Delta_hat"),
-    param!(331, "delta_max", [delta_max], range::DELTA_MAX, None, "Projection upper bound of Delta_hat"),
-    param!(
-        332,
-        "fdi_threshold[1]",
-        [fdi_threshold[0]],
-        range::FDI_THRESHOLD,
-        None,
-        "Detection threshold on |Delta_hat_egr|"
-    ),
-    param!(
-        333,
-        "fdi_threshold[2]",
-        [fdi_threshold[1]],
-        range::FDI_THRESHOLD,
-        None,
-        "Detection threshold on |Delta_hat_vgt|"
-    ),
-    param!(334, "fdi_hold", [fdi_hold], range::HOLD, Some("s"), "Detection hold time"),
-    param!(335, "fdi_gate", [fdi_gate], range::HOLD, Some("s"), "Detection gated for this long after a set-point step"),
-    param!(
-        336,
-        "leak_threshold",
-        [leak_threshold],
-        range::LEAK_THRESHOLD,
+    Var::local(610, "k1_1", None, |m| m.out().k1_1, "k1 gain of row 1 in use (VGSTA variable gain)"),
+    Var::local(611, "k1_2", None, |m| m.out().k1_2, "k1 gain of row 2 in use"),
+    Var::local(612, "W_c_ref_raw", Some("kg/s"), |m| m.out().W_c_ref_raw, "Unfiltered W_c^d"),
+    Var::local(613, "p_em_ref_raw", Some("Pa"), |m| m.out().p_em_ref_raw, "Unfiltered p_em^d"),
+    Var::local(614, "W_egr_cmd", Some("kg/s"), |m| m.out().W_egr_cmd, "Nominal EGR valve flow of the command"),
+    Var::local(615, "W_t_cmd", Some("kg/s"), |m| m.out().W_t_cmd, "Nominal turbine flow of the command"),
+    Var::local(
+        616,
+        "W_egr_meas",
         Some("kg/s"),
-        "Leak detection threshold on leak_hat_egr"
+        |m| m.out().W_egr_meas,
+        "EGR flow from the intake-manifold balance (filtered)",
     ),
-    param!(
-        337,
-        "leak_window",
-        [leak_window],
-        range::LEAK_WINDOW,
-        Some("s"),
-        "Forgetting window of the leak regression (excess EGR flow from the intake balance on nominal valve flow and a constant)"
+    Var::integer_local(
+        617,
+        "fault_egr_type",
+        |m| m.out().fault_egr_type,
+        "EGR fault type: +1 over-flow, -1 under-flow, 0 none",
     ),
-    param!(
-        338,
-        "leak_ridge",
-        [leak_ridge],
-        range::LEAK_RIDGE,
-        None,
-        "Ridge weight of the additive leak in the regression (prefers the multiplicative explanation when the data cannot tell them apart)"
+    Var::integer_local(
+        618,
+        "fault_vgt_type",
+        |m| m.out().fault_vgt_type,
+        "VGT fault type: +1 over-flow, -1 under-flow, 0 none",
     ),
-    param!(340, "u_egr_min", [u_egr_min], range::U_EGR, Some("%"), "Lower EGR command limit"),
-    param!(
-        341,
-        "u_egr_max",
-        [u_egr_max],
-        range::U_EGR,
-        Some("%"),
-        "Upper EGR command limit (f_egr is flat above 80.06 %)"
+    Var::bool_local(
+        619,
+        "fdi_gated",
+        |m| m.out().fdi_gated,
+        "Detection gated (within fdi_gate after a set-point step)",
     ),
-    param!(342, "u_vgt_min", [u_vgt_min], range::U_VGT, Some("%"), "Lower VGT command limit"),
-    param!(343, "u_vgt_max", [u_vgt_max], range::U_VGT, Some("%"), "Upper VGT command limit"),
-    param!(
-        344,
-        "u_egr_start",
-        [u_egr_start],
-        range::U_EGR,
-        Some("%"),
-        "Bumpless start EGR position (output before the first sample; the integrators start so that the first command equals it)"
+    Var::integer_local(
+        620,
+        "samples",
+        |m| m.out().samples.min(i32::MAX as u64) as i32,
+        "Number of controller samples taken",
     ),
-    param!(345, "u_vgt_start", [u_vgt_start], range::U_VGT, Some("%"), "Bumpless start VGT position"),
-    param!(
-        346,
-        "pem_bracket_min",
-        [pem_bracket_min],
-        range::PEM_BRACKET_MIN,
-        None,
-        "Lower clamp of the bracket in the p_em^d formula (spec section 1)"
-    ),
-    param!(
-        347,
-        "step_n_e",
-        [step_n_e],
-        range::STEP_N_E,
-        Some("rpm"),
-        "A change of n_e above this in one sample counts as a set-point step (FDI gating)"
-    ),
-    param!(
-        348,
-        "step_u_delta",
-        [step_u_delta],
-        range::STEP_U_DELTA,
-        Some("mg/cycle"),
-        "A change of u_delta above this in one sample counts as a set-point step"
-    ),
-    param!(
-        349,
-        "step_rel",
-        [step_rel],
-        range::STEP_REL,
-        None,
-        "A relative change of the raw W_c^d or p_em^d above this in one sample counts as a set-point step"
-    ),
-    param!(
-        350,
-        "tau_op",
-        [tau_op],
-        range::TAU_OP,
-        Some("s"),
-        "Time constant of the n_e / u_delta filter of the reduced-model drift (0 = off)"
-    ),
-    param!(
-        351,
-        "sat_hyst",
-        [sat_hyst],
-        range::SAT_HYST,
-        Some("%"),
-        "Saturation hysteresis: a saturated actuator leaves the reallocated mode when its demand is this far inside its range"
-    ),
-    param!(352, "rate_egr", [rate_egr], range::RATE, None, "Slew-rate limit of the EGR command [%/s] (0 = off)"),
-    param!(353, "rate_vgt", [rate_vgt], range::RATE, None, "Slew-rate limit of the VGT command [%/s] (0 = off)"),
-    Var {
-        vr: 354,
-        name: "freeze_all",
-        description: "Under saturation adapt only from the served row, and freeze both fault estimates during set-point transients",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Boolean {
-            get: |m: &AirPathFTC| m.params.freeze_all,
-            set: Some(|m: &mut AirPathFTC, v| m.set_param(|p| p.freeze_all = v)),
-        },
-    },
-    param!(355, "cesta_k1[1]", [cesta_k1[0]], range::GAIN, None, "STA gain k1 of CESTA / CESTA_L2, W_c channel"),
-    param!(356, "cesta_k1[2]", [cesta_k1[1]], range::GAIN, None, "STA gain k1 of CESTA / CESTA_L2, p_em channel"),
-    param!(
-        357,
-        "cesta_k2[1]",
-        [cesta_k2[0]],
-        range::GAIN,
-        None,
-        "STA gain k2 of CESTA / CESTA_L2 (and K2 of the 6.13 law), W_c channel"
-    ),
-    param!(358, "cesta_k2[2]", [cesta_k2[1]], range::GAIN, None, "STA gain k2 of CESTA / CESTA_L2, p_em channel"),
-    param!(359, "isma_m", [isma_m], range::GAIN, None, "M of ISM_ADAPTIVE"),
-    param!(
-        360,
-        "leak_delta_max",
-        [leak_delta_max],
-        range::LEAK_DELTA_MAX,
-        None,
-        "The leak hypothesis needs the regression's multiplicative part |Delta_ls| <= this"
-    ),
-    param!(
-        361,
-        "leak_reset",
-        [leak_reset],
-        range::LEAK_RESET,
+    Var::local(
+        630,
+        "diag_r_comp",
         Some("kg/s"),
-        "Prediction error of the leak regression that restarts it (fault onset)"
+        |m| m.out().diag_r[0],
+        "Diagnosis residual r_comp (filtered, docs/diagnosis.md)",
     ),
-    param!(
-        365,
-        "lambda_min",
-        [lambda_min],
-        range::LAMBDA_MIN,
-        None,
-        "Smoke limit: lowest oxygen/fuel ratio lambda_O that the fuel limit u_delta_max allows"
-    ),
-    param!(
-        366,
-        "fdi_gate_rel",
-        [fdi_gate_rel],
-        range::FDI_GATE_REL,
-        None,
-        "Detection also gated while the prefiltered W_c_ref or p_em_ref lags its raw target by more than this (relative; ramps, start-up)"
-    ),
-    param!(
-        367,
-        "bumpless_v_max",
-        [bumpless_v_max],
-        range::BUMPLESS_V_MAX,
-        None,
-        "Bound of the start-up sdot that the bumpless integrator initialisation reproduces (normalised units/s); beyond it the start positions are taken as not the plant's"
-    ),
-    param!(370, "diag_tau", [diag_tau], range::DIAG_TAU, Some("s"), "Diagnosis residual filter time constant"),
-    param!(
-        371,
-        "diag_drift[1]",
-        [diag_drift[0]],
-        range::DIAG_DRIFT,
+    Var::local(
+        631,
+        "diag_r_turbo",
         Some("kg/s"),
-        "Diagnosis CUSUM drift of r_comp (largest fault-free residual level)"
+        |m| m.out().diag_r[1],
+        "Diagnosis residual r_turbo (filtered, docs/diagnosis.md)",
     ),
-    param!(
-        372,
-        "diag_drift[2]",
-        [diag_drift[1]],
-        range::DIAG_DRIFT,
+    Var::local(
+        632,
+        "diag_r_turbo_map",
         Some("kg/s"),
-        "Diagnosis CUSUM drift of r_turbo (largest fault-free residual level)"
+        |m| m.out().diag_r[2],
+        "Diagnosis residual r_turbo_map (filtered, docs/diagnosis.md)",
     ),
-    param!(
-        373,
-        "diag_drift[3]",
-        [diag_drift[2]],
-        range::DIAG_DRIFT,
+    Var::local(
+        633,
+        "diag_r_egr",
         Some("kg/s"),
-        "Diagnosis CUSUM drift of r_turbo_map (largest fault-free residual level)"
+        |m| m.out().diag_r[3],
+        "Diagnosis residual r_egr (filtered, docs/diagnosis.md)",
     ),
-    param!(
-        374,
-        "diag_drift[4]",
-        [diag_drift[3]],
-        range::DIAG_DRIFT,
+    Var::local(
+        634,
+        "diag_r_vgt",
         Some("kg/s"),
-        "Diagnosis CUSUM drift of r_egr (largest fault-free residual level)"
+        |m| m.out().diag_r[4],
+        "Diagnosis residual r_vgt (filtered, docs/diagnosis.md)",
     ),
-    param!(
-        375,
-        "diag_drift[5]",
-        [diag_drift[4]],
-        range::DIAG_DRIFT,
-        Some("kg/s"),
-        "Diagnosis CUSUM drift of r_vgt (largest fault-free residual level)"
-    ),
-    param!(
-        376,
-        "diag_alarm[1]",
-        [diag_alarm[0]],
-        range::DIAG_DRIFT,
-        None,
-        "Diagnosis CUSUM threshold of r_comp [kg/s s]"
-    ),
-    param!(
-        377,
-        "diag_alarm[2]",
-        [diag_alarm[1]],
-        range::DIAG_DRIFT,
-        None,
-        "Diagnosis CUSUM threshold of r_turbo [kg/s s]"
-    ),
-    param!(
-        378,
-        "diag_alarm[3]",
-        [diag_alarm[2]],
-        range::DIAG_DRIFT,
-        None,
-        "Diagnosis CUSUM threshold of r_turbo_map [kg/s s]"
-    ),
-    param!(
-        379,
-        "diag_alarm[4]",
-        [diag_alarm[3]],
-        range::DIAG_DRIFT,
-        None,
-        "Diagnosis CUSUM threshold of r_egr [kg/s s]"
-    ),
-    param!(
-        380,
-        "diag_alarm[5]",
-        [diag_alarm[4]],
-        range::DIAG_DRIFT,
-        None,
-        "Diagnosis CUSUM threshold of r_vgt [kg/s s]"
-    ),
-    param!(
-        381,
-        "diag_fit_sigma[1]",
-        [diag_fit_sigma[0]],
-        range::DIAG_FIT_SIGMA,
-        Some("kg/s"),
-        "Noise level of the filtered EGR path residual in the fault-model tests"
-    ),
-    param!(
-        382,
-        "diag_fit_sigma[2]",
-        [diag_fit_sigma[1]],
-        range::DIAG_FIT_SIGMA,
-        Some("kg/s"),
-        "Noise level of the filtered VGT path residual in the fault-model tests"
-    ),
-    Var {
-        vr: 383,
-        name: "diag_ftc",
-        description: "Diagnosis fault tolerance: an isolated sensor bias is removed from that measurement (virtual sensor), a stuck valve is held",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        kind: Kind::Boolean {
-            get: |m: &AirPathFTC| m.params.diag_ftc,
-            set: Some(|m: &mut AirPathFTC, v| m.set_param(|p| p.diag_ftc = v)),
-        },
-    },
-    Var {
-        vr: 630,
-        name: "diag_r_comp",
-        description: "Diagnosis residual r_comp (filtered, docs/diagnosis.md)",
-        causality: Causality::Local,
-        variability: Variability::Continuous,
-        kind: Kind::Real {
-            unit: Some("kg/s"),
-            min: None,
-            max: None,
-            get: |m: &AirPathFTC| m.out().diag_r[0],
-            set: None,
-        },
-    },
-    Var {
-        vr: 631,
-        name: "diag_r_turbo",
-        description: "Diagnosis residual r_turbo (filtered, docs/diagnosis.md)",
-        causality: Causality::Local,
-        variability: Variability::Continuous,
-        kind: Kind::Real {
-            unit: Some("kg/s"),
-            min: None,
-            max: None,
-            get: |m: &AirPathFTC| m.out().diag_r[1],
-            set: None,
-        },
-    },
-    Var {
-        vr: 632,
-        name: "diag_r_turbo_map",
-        description: "Diagnosis residual r_turbo_map (filtered, docs/diagnosis.md)",
-        causality: Causality::Local,
-        variability: Variability::Continuous,
-        kind: Kind::Real {
-            unit: Some("kg/s"),
-            min: None,
-            max: None,
-            get: |m: &AirPathFTC| m.out().diag_r[2],
-            set: None,
-        },
-    },
-    Var {
-        vr: 633,
-        name: "diag_r_egr",
-        description: "Diagnosis residual r_egr (filtered, docs/diagnosis.md)",
-        causality: Causality::Local,
-        variability: Variability::Continuous,
-        kind: Kind::Real {
-            unit: Some("kg/s"),
-            min: None,
-            max: None,
-            get: |m: &AirPathFTC| m.out().diag_r[3],
-            set: None,
-        },
-    },
-    Var {
-        vr: 634,
-        name: "diag_r_vgt",
-        description: "Diagnosis residual r_vgt (filtered, docs/diagnosis.md)",
-        causality: Causality::Local,
-        variability: Variability::Continuous,
-        kind: Kind::Real {
-            unit: Some("kg/s"),
-            min: None,
-            max: None,
-            get: |m: &AirPathFTC| m.out().diag_r[4],
-            set: None,
-        },
-    },
-    local!(
+    Var::local(
         635,
         "diag_delta_egr",
-        diag_delta_egr,
         None,
-        "Diagnosis estimate of the EGR flow gain fault (0 unless EGR_FLOW is isolated)"
+        |m| m.out().diag_delta_egr,
+        "Diagnosis estimate of the EGR flow gain fault (0 unless EGR_FLOW is isolated)",
     ),
-    local!(
+    Var::local(
         636,
         "diag_delta_vgt",
-        diag_delta_vgt,
         None,
-        "Diagnosis estimate of the VGT flow gain fault (0 unless VGT_FLOW is isolated)"
+        |m| m.out().diag_delta_vgt,
+        "Diagnosis estimate of the VGT flow gain fault (0 unless VGT_FLOW is isolated)",
     ),
-    local!(
+    Var::local(
         637,
         "diag_leak",
-        diag_leak,
         Some("kg/s"),
-        "Diagnosis estimate of the EGR leak (0 unless EGR_LEAK is isolated)"
+        |m| m.out().diag_leak,
+        "Diagnosis estimate of the EGR leak (0 unless EGR_LEAK is isolated)",
     ),
-    local!(600, "s1", s1, None, "Normalised sliding variable s1"),
-    local!(601, "s2", s2, None, "Normalised sliding variable s2"),
-    local!(602, "z1", z1, None, "Integrator state of row 1 (STA z, ISM z_I or PI)"),
-    local!(603, "z2", z2, None, "Integrator state of row 2"),
-    local!(604, "v1", v1, None, "Desired ds1/dt (normalised)"),
-    local!(605, "v2", v2, None, "Desired ds2/dt (normalised)"),
-    local!(606, "eta_cmt", eta_cmt, None, "Scheduled eta_c eta_tm on the measured signals"),
-    local!(607, "eta_cmt_ref", eta_cmt_ref, None, "eta_c eta_tm at the set-point"),
-    local!(608, "a", a, Some("1/s"), "Reduced-model a (thesis 5.11)"),
-    local!(609, "b", b, Some("1/s"), "Reduced-model b (corrected, spec section 1)"),
-    local!(610, "k1_1", k1_1, None, "k1 gain of row 1 in use (VGSTA variable gain)"),
-    local!(611, "k1_2", k1_2, None, "k1 gain of row 2 in use"),
-    local!(612, "W_c_ref_raw", W_c_ref_raw, Some("kg/s"), "Unfiltered W_c^d"),
-    local!(613, "p_em_ref_raw", p_em_ref_raw, Some("Pa"), "Unfiltered p_em^d"),
-    local!(614, "W_egr_cmd", W_egr_cmd, Some("kg/s"), "Nominal EGR valve flow of the command"),
-    local!(615, "W_t_cmd", W_t_cmd, Some("kg/s"), "Nominal turbine flow of the command"),
-    local!(616, "W_egr_meas", W_egr_meas, Some("kg/s"), "EGR flow from the intake-manifold balance (filtered)"),
-    Var {
-        vr: 617,
-        name: "fault_egr_type",
-        description: "EGR fault type: +1 over-flow, -1 under-flow, 0 none",
-        causality: Causality::Local,
-        variability: Variability::Discrete,
-        kind: Kind::Integer { min: None, max: None, get: |m: &AirPathFTC| m.out().fault_egr_type, set: None },
-    },
-    Var {
-        vr: 618,
-        name: "fault_vgt_type",
-        description: "VGT fault type: +1 over-flow, -1 under-flow, 0 none",
-        causality: Causality::Local,
-        variability: Variability::Discrete,
-        kind: Kind::Integer { min: None, max: None, get: |m: &AirPathFTC| m.out().fault_vgt_type, set: None },
-    },
-    Var {
-        vr: 619,
-        name: "fdi_gated",
-        description: "Detection gated (within fdi_gate after a set-point step)",
-        causality: Causality::Local,
-        variability: Variability::Discrete,
-        kind: Kind::Boolean { get: |m: &AirPathFTC| m.out().fdi_gated, set: None },
-    },
-    Var {
-        vr: 620,
-        name: "samples",
-        description: "Number of controller samples taken",
-        causality: Causality::Local,
-        variability: Variability::Discrete,
-        kind: Kind::Integer {
-            min: None,
-            max: None,
-            get: |m: &AirPathFTC| m.out().samples.min(i32::MAX as u64) as i32,
-            set: None,
-        },
-    },
 ];
+
+/// The variable table of AirPathFTC.fmu: inputs and outputs, the parameters (declared in
+/// [`crate::params`]), the locals; assembled at compile time.
+pub static VARIABLES: [Var<AirPathFTC>; fmi2::declare::table_len(PARTS)] = fmi2::declare::concat_table(PARTS);
+
+const PARAMETERS: [Var<AirPathFTC>; Params::ROWS] = Params::variables::<AirPathFTC>();
+const PARTS: &[&[Var<AirPathFTC>]] = &[SIGNALS, &PARAMETERS, LOCALS];
+
+impl Parameterised<Params> for AirPathFTC {
+    fn parameters(&self) -> &Params {
+        &self.params
+    }
+
+    fn update_parameters(&mut self, f: &mut dyn FnMut(&mut Params)) -> SetResult {
+        self.set_param(f)
+    }
+}
 
 impl Slave for AirPathFTC {
     const INFO: ModelInfo = ModelInfo {
@@ -1042,7 +581,7 @@ impl Slave for AirPathFTC {
     };
 
     fn variables() -> &'static [Var<Self>] {
-        VARIABLES
+        &VARIABLES
     }
 
     fn instantiate(_resource_dir: Option<&Path>, _log: &Logger) -> Result<Self, String> {
@@ -1152,10 +691,11 @@ impl Slave for AirPathFTC {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fmi2::{Causality, Kind};
 
     #[test]
     fn table_is_consistent_and_complete() {
-        fmi2::variables::check_table(VARIABLES).unwrap();
+        fmi2::variables::check_table(&VARIABLES).unwrap();
         for name in [
             "n_e",
             "u_delta",
@@ -1197,19 +737,25 @@ mod tests {
         ] {
             assert!(VARIABLES.iter().any(|v| v.name == name), "{name} missing");
         }
-        for v in VARIABLES {
-            let range = match v.causality {
-                Causality::Input => 100..200,
-                Causality::Output => 200..300,
-                Causality::Parameter => 300..400,
-                _ => 600..700,
+        for v in VARIABLES.iter() {
+            let ok = match v.causality {
+                Causality::Input => (100..200).contains(&v.vr),
+                Causality::Output => (200..300).contains(&v.vr),
+                Causality::Parameter => (300..400).contains(&v.vr),
+                // the signals that were outputs before issue 13 kept their value references
+                _ => (200..300).contains(&v.vr) || (600..700).contains(&v.vr),
             };
-            assert!(range.contains(&v.vr), "{} has VR {}", v.name, v.vr);
+            assert!(ok, "{} has VR {}", v.name, v.vr);
         }
-        assert_eq!(ALGORITHM_ITEMS.len(), Algorithm::ALL.len());
-        for (a, (n, _)) in Algorithm::ALL.iter().zip(ALGORITHM_ITEMS) {
-            assert_eq!(a.name(), *n);
+        for (i, range) in INPUT_RANGES.iter().enumerate() {
+            let v = &SIGNALS[i];
+            assert_eq!(v.causality, Causality::Input, "{}", v.name);
+            assert!(matches!(v.kind, Kind::Real { min, max, .. } if (min, max) == (Some(range.0), Some(range.1))));
         }
+        // fmpy plots every output in its own row and plotly refuses more than 17 rows: the 9
+        // command/estimate/flag outputs and the 8 diagnosis outputs
+        let outputs = VARIABLES.iter().filter(|v| v.causality == Causality::Output).count();
+        assert_eq!(outputs, 17);
     }
 
     /// Sampling on the FMU's own clock: doStep(t, h) processes t ≤ t_k < t + h.
@@ -1278,6 +824,27 @@ mod tests {
             let k = m.first_sample_from(x);
             assert!(m.sample_time(k) >= x && (k == 0 || m.sample_time(k - 1) < x), "{x}: {k}");
         }
+    }
+
+    /// The outputs change only at the samples inside doStep: setting an input and reading the
+    /// outputs without a step gives the old values (ModelStructure `dependencies=""`).
+    #[test]
+    fn outputs_have_no_direct_feedthrough() {
+        let log = Logger::silent();
+        let outputs: Vec<_> = VARIABLES.iter().filter(|v| v.causality == Causality::Output).collect();
+        assert!(outputs.iter().all(|v| v.depends_on == Some(&[])), "every output declares no dependency");
+        let mut m = AirPathFTC::instantiate(None, &log).unwrap();
+        m.y = Measurements { n_e: 1500.0, u_delta: 120.0, p_im: 1.6e5, p_em: 1.9e5, W_c: 0.2, ..m.y };
+        m.exit_initialization_mode(0.0, &log).unwrap();
+        for k in 0..20 {
+            m.do_step(k as f64 * 0.01, 0.01, &log).unwrap();
+        }
+        assert_eq!(fmi2::declare::check_feedthrough(&m).unwrap(), vec![]);
+        // negative control: a step after the input change does change the commands
+        let mut n = m.clone();
+        n.y.p_em *= 1.1;
+        n.do_step(0.2, 0.01, &log).unwrap();
+        assert_ne!(n.out().u_vgt, m.out().u_vgt);
     }
 
     #[test]
