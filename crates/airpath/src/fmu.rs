@@ -615,7 +615,7 @@ impl Slave for DieselAirPath {
         Some(self.plant.h_max)
     }
 
-    /// `do_step` ends with [`DieselAirPath::check_outputs`], which computes every output.
+    /// `do_step` ends with `check_outputs`, which computes every output.
     fn values_current_after_step(&self) -> bool {
         true
     }
