@@ -1,4 +1,4 @@
-//! Closed-loop metrics table, algorithm × scenario (spec `controller.md` §5 metrics), on the
+//! Closed-loop metrics table, algorithm × scenario (docs/controller.md#evaluation-metrics), on the
 //! full airpath plant at Ts = 10 ms.
 //!
 //! `cargo run --release -p ftc-design --example closed_loop [-- --alg CESTA_L2 --scen F1 --disc EULER --dur 180 --csv out.csv]`

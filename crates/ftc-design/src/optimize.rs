@@ -1,6 +1,6 @@
-//! The set-point optimisation of spec `controller.md` §3, on full-model steady states:
+//! The set-point optimisation of docs/controller.md#set-point-map, on full-model steady states:
 //! maximise x_egr over (u_egr, u_vgt) subject to λ_O ≥ λ_min, u_egr ≤ 40 % and u_vgt ≥ 25 %
-//! (actuator reserve so that the −20 % EGR fault of F2 stays compensable, spec §3 last bullet).
+//! (actuator reserve so that the −20 % EGR fault of F2 stays compensable, docs/controller.md#set-point-map).
 //!
 //! Method: x_egr grows with u_egr on [0, 80] % (f_egr is increasing below its vertex), so for a
 //! fixed u_vgt the best u_egr is min(u_egr,max, the u_egr where λ_O = λ_min). The outer

@@ -1,7 +1,7 @@
 //! Closed-loop simulator for tuning and tests: [`Controller`] with the full [`airpath::Plant`]
 //! at Ts = 10 ms, coupled as the co-simulation does it (controller sample at t_k from the
 //! plant outputs at t_k, then the plant steps [t_k, t_k + Ts] with that command), on the drive
-//! profile and fault scenarios of spec `controller.md` §4, with the metrics of spec §5.
+//! profile and fault scenarios of docs/controller.md#evaluation-scenarios, with the metrics of docs/controller.md#evaluation-metrics.
 
 use airpath::{Faults, Inputs, Plant};
 use serde::{Deserialize, Serialize};
@@ -10,7 +10,7 @@ use ftc::controller::{Controller, Measurements};
 use ftc::params::Params;
 use ftc::setpoint::map_lookup;
 
-/// Drive profile of spec §4: 20 s segments (n_e [rpm], u_δ [mg/cycle]).
+/// Drive profile of docs/controller.md#evaluation-scenarios: 20 s segments (n_e [rpm], u_δ [mg/cycle]).
 pub const PROFILE: [(f64, f64); 9] = [
     (1500.0, 120.0),
     (1500.0, 160.0),
@@ -31,7 +31,7 @@ pub fn profile_at(t: f64) -> (f64, f64) {
     PROFILE[k]
 }
 
-/// A fault scenario of spec §4.
+/// A fault scenario of docs/controller.md#evaluation-scenarios.
 #[derive(Clone, Debug)]
 pub struct Scenario {
     /// Name (F0–F4).
@@ -46,7 +46,7 @@ pub struct Scenario {
     pub leak: Option<(f64, f64)>,
 }
 
-/// F0–F4 of spec §4.
+/// F0–F4 of docs/controller.md#evaluation-scenarios.
 pub fn scenarios() -> Vec<Scenario> {
     let f = Faults::default;
     vec![
@@ -446,7 +446,7 @@ pub fn flagged_time(tr: &[Sample], ts: f64) -> [f64; 3] {
     f
 }
 
-/// The metrics of spec §5 for one run.
+/// The metrics of docs/controller.md#evaluation-metrics for one run.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Metrics {
     /// S1 RMS / max [%] (2 s exclusion after set-point steps).

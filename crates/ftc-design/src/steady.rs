@@ -1,4 +1,4 @@
-//! Fast full-model steady states for the set-point optimisation (spec `controller.md` §3).
+//! Fast full-model steady states for the set-point optimisation (docs/controller.md#set-point-map).
 //!
 //! The five plant states (p_im, p_em, X_Oim, X_Oem, ω_t) are solved by a damped Newton method on
 //! the plant's own right-hand side ([`airpath::evaluate_with`] with the cylinder loop converged,

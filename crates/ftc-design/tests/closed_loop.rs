@@ -1,4 +1,4 @@
-//! Closed-loop acceptance on the full airpath plant (spec `controller.md` §7, Ts = 10 ms, the
+//! Closed-loop acceptance on the full airpath plant (docs/controller.md#acceptance-criteria, Ts = 10 ms, the
 //! drive profile and scenarios of §4), with the default (recommended) design: CESTA_L2 with a
 //! boundary layer, and ISM_ADAPTIVE. Each 180 s run takes ≈ 0.2 s in release.
 

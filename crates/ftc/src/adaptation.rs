@@ -1,4 +1,4 @@
-//! Normalised MIMO adaptation laws of the fault estimates Δ̂ (spec `controller.md` §1
+//! Normalised MIMO adaptation laws of the fault estimates Δ̂ (docs/controller.md#adaptive-fault-estimation
 //! "Fault model and adaptation").
 //!
 //! Fault model: W_act,i = (1 + Δ_i) W_nom,i(pos_i). The command U_cmd = U/(1 + Δ̂) gives

@@ -1,4 +1,4 @@
-//! Directional anti-windup (spec `controller.md` §4 "Implementation points").
+//! Directional anti-windup (docs/controller.md#anti-windup).
 //!
 //! * **Priority reallocation**: if the EGR saturates, the VGT serves the p_em row alone (with
 //!   the EGR flow that the saturated valve really gives); if only the VGT saturates, the EGR

@@ -1,6 +1,6 @@
 //! The controller: one sample per [`Controller::step`] call (allocation-free).
 //!
-//! Per sample (spec `controller.md` §1–§4):
+//! Per sample (`docs/controller.md#structure-of-one-sample`):
 //! 1. λ_O^d, x_egr^d from the map (or the inputs) → W_c^d, W_egr^d, p_im^d, p_em^d (corrected
 //!    transform, η_cmt and T_em at the set-point) → τ_f prefilter with derivative feed-forward;
 //! 2. the reduced model scheduled on the measured signals (η_cmt = η_c η_tm from the maps);
@@ -255,7 +255,7 @@ pub fn check_plant(plant: &PlantParams) -> Result<(), String> {
     crate::diagnosis::replica::VgtReplica::hist_len(plant.tau_dvgt, crate::params::range::SAMPLE_PERIOD.1).map(|_| ())
 }
 
-/// Measured signals after the safety clamps of spec §8.10.
+/// Measured signals after the safety clamps of docs/controller.md#measurement-clamps.
 fn sanitise(pp: &PlantParams, y: &Measurements) -> Operating {
     Operating {
         n_e: y.n_e.clamp(500.0, 2000.0),
@@ -557,7 +557,7 @@ impl Controller {
         let s = [(op.W_c - f.y[0]) / p.w_scale, (op.p_em - f.y[1]) / p.p_scale];
 
         // VGSTA gains: ρ1 = 0, ρ2 = 2 Σ_k |Gn_ik| Δ̄_k |Ẇ_k^d| on the prefiltered set-point flows
-        // (spec §1; the measured Ẇ of the thesis feeds chattering back into the gains).
+        // (docs/controller.md#vgsta-gain-bound; the measured Ẇ of the thesis feeds chattering back into the gains).
         let (mut k1v, mut k2v) = match p.algorithm {
             Algorithm::CESTA | Algorithm::CESTA_L2 => (p.cesta_k1, p.cesta_k2),
             _ => (p.sta_k1, p.sta_k2),

@@ -1,10 +1,10 @@
-//! Fault detection and isolation on the estimates (spec `controller.md` §5 "Detection
+//! Fault detection and isolation on the estimates (`docs/controller.md#fault-detection`, "Detection
 //! threshold") and the additive EGR-leak estimate.
 //!
 //! * Multiplicative faults: |Δ̂_1| > 0.05 (EGR), |Δ̂_2| > 0.08 (VGT), held for 0.5 s, evaluated
 //!   only ≥ 2 s after a set-point step; the type (over-/under-flow) is the sign of Δ̂. A flag
 //!   is cleared when |Δ̂| stays below half its threshold for the hold time.
-//! * Additive EGR leak (scenario F4; outside the multiplicative fault model, spec §5 "Leak"):
+//! * Additive EGR leak (scenario F4; outside the multiplicative fault model, docs/controller.md#additive-leak):
 //!   the EGR flow is *measured* through the intake-manifold balance
 //!   W_egr = W_ei(p_im, n_e) − W_c + ṗ_im/k1 (W_ei from the same η_vol model as the plant, W_c and
 //!   p_im measured). While the valve is commanded closed (≤ `leak_test_pos`) for longer than
@@ -12,7 +12,7 @@
 //!   nominal valve flow is the leak: leak_hat follows it with time constant `leak_tau`. With the
 //!   valve open the estimate is held. `fault_leak` is raised when leak_hat > `leak_threshold`
 //!   for the hold time. An additive leak is unobservable through Δ·W_egr once the valve is
-//!   closed (spec §5), which is exactly when this test observes it.
+//!   closed (docs/controller.md#additive-leak), which is exactly when this test observes it.
 
 use serde::{Deserialize, Serialize};
 
@@ -85,7 +85,7 @@ impl Detector {
 }
 
 /// Replica of the plant's EGR actuator (dead time τ_degr, lags τ_egr1, τ_egr2, overshoot
-/// K_egr; plant spec §2.6) driven by the controller's own commands: the valve position that acts
+/// K_egr; docs/plant-model.md#egr-actuator) driven by the controller's own commands: the valve position that acts
 /// now, for the nominal valve flow of the leak regression.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EgrReplica {

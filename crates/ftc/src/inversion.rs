@@ -1,7 +1,7 @@
-//! Flow → position inversions (thesis §4.6, eqs. 4.28–4.33; spec `controller.md` §1
+//! Flow → position inversions (thesis §4.6, eqs. 4.28–4.33; `docs/controller.md#flow-to-position-inversion`
 //! "Inversions"), with the actuator limits.
 //!
-//! Clamps as in the spec: max(Ψ_egr, 0.1) and max(f_Πt, 0.1) in the denominators,
+//! Clamps as in docs/controller.md#inversion-constants: max(Ψ_egr, 0.1) and max(f_Πt, 0.1) in the denominators,
 //! Π_egr ∈ [Π_egropt, 1] (the tuned Π_egropt = 0.650 of the parameter set, not the 0.551 of
 //! thesis 4.15), Π_t ≤ 0.9999, max(·, 0) inside both square roots, then the position clamps.
 

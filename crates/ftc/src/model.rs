@@ -1,4 +1,4 @@
-//! Reduced control-oriented model (thesis §4.5, eqs. 4.25–4.27; spec `controller.md` §1–2) and
+//! Reduced control-oriented model (thesis §4.5, eqs. 4.25–4.27; `docs/controller.md#reduced-model`) and
 //! the static full-model maps the controller schedules on.
 //!
 //! The static maps (compressor flow and efficiency, turbine efficiency, valve flows) are the
@@ -22,7 +22,7 @@ pub struct ModelConsts {
     pub ke_k: f64,
     /// n_cyl 1e-6 / 120: W_f = this · u_δ n_e (plant C3).
     pub wf_k: f64,
-    /// (O/F)_s = AFs X_Oc (spec §1).
+    /// (O/F)_s = AFs X_Oc (docs/controller.md#stoichiometric-ratio).
     pub of_s: f64,
 }
 
@@ -166,13 +166,13 @@ pub fn vgt_flow(p: &Params, u_vgt: f64, p_em: f64, t_em: f64) -> f64 {
     p.A_vgtmax * p_em * f_vgt * f_pi_t / (t_em * p.R_e).sqrt()
 }
 
-/// The scheduled reduced model at one operating point (spec §1 "Output dynamics", §2):
+/// The scheduled reduced model at one operating point (docs/controller.md#output-dynamics, docs/controller.md#reduced-model):
 /// ṡ = N + Gn·U with U = (W_egr, W_t), in normalised units.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Reduced {
     /// a of thesis (5.11) [1/s].
     pub a: f64,
-    /// b of (5.11) with the corrected bracket (spec §1) [1/s].
+    /// b of (5.11) with the corrected bracket (docs/controller.md#output-dynamics-bracket) [1/s].
     pub b: f64,
     /// k2 = R_e T_em / V_em [Pa/kg] (thesis 4.26).
     pub k2: f64,
@@ -180,7 +180,7 @@ pub struct Reduced {
     pub k_e: f64,
     /// Fuel flow W_f [kg/s].
     pub w_f: f64,
-    /// Scheduled η_cmt = η_c η_tm (spec §0 change 1, §2).
+    /// Scheduled η_cmt = η_c η_tm (docs/controller.md#scheduled-efficiency).
     pub eta_cmt: f64,
     /// Drift N (normalised, 1/s), including the fed-forward set-point derivatives.
     pub n: [f64; 2],
@@ -189,7 +189,7 @@ pub struct Reduced {
 }
 
 impl Reduced {
-    /// Inverse of Gn; det Gn = k2 (a+b) / (ws ps) > 0 (spec §1 "Decoupling", thesis 5.30–5.31).
+    /// Inverse of Gn; det Gn = k2 (a+b) / (ws ps) > 0 (docs/controller.md#decoupling, thesis 5.30–5.31).
     pub fn g_inv(&self) -> [[f64; 2]; 2] {
         let g = &self.g;
         let det = g[0][0] * g[1][1] - g[0][1] * g[1][0];
@@ -197,7 +197,7 @@ impl Reduced {
     }
 
     /// U = Gn⁻¹ (v − N): the flows that make ṡ = v on the nominal reduced model (this is
-    /// thesis (5.30)–(5.31) / (6.31)–(6.32) with the set-point derivatives of spec §1).
+    /// thesis (5.30)–(5.31) / (6.31)–(6.32) with the set-point derivatives of docs/controller.md#set-point-derivatives).
     pub fn flows_for(&self, v: [f64; 2]) -> [f64; 2] {
         let gi = self.g_inv();
         let r = [v[0] - self.n[0], v[1] - self.n[1]];
@@ -218,7 +218,7 @@ pub struct Operating {
     pub n_e: f64,
     /// Injected fuel [mg/cycle].
     pub u_delta: f64,
-    /// Intake manifold pressure [Pa] (clamped ≥ 1.005 p_amb, spec §8.10).
+    /// Intake manifold pressure [Pa] (clamped ≥ 1.005 p_amb, docs/controller.md#measurement-clamps).
     pub p_im: f64,
     /// Exhaust manifold pressure [Pa] (clamped ≥ 1.001 p_amb).
     pub p_em: f64,
@@ -231,8 +231,8 @@ pub struct Operating {
 }
 
 /// Builds the scheduled reduced model: a, b, k2, k_e, η_cmt from the full-model maps on the
-/// measured signals (spec §2), and N with the set-point derivatives `dwc_ref` [kg/s²] and
-/// `dpem_ref` [Pa/s] (spec §1: ẏ1 = −W_c/τ − a(W_c − k_e p_im) − a u1 + b u2 − Ẇ_c^d,
+/// measured signals (docs/controller.md#reduced-model), and N with the set-point derivatives `dwc_ref` [kg/s²] and
+/// `dpem_ref` [Pa/s] (docs/controller.md#output-dynamics: ẏ1 = −W_c/τ − a(W_c − k_e p_im) − a u1 + b u2 − Ẇ_c^d,
 /// ẏ2 = k2(k_e p_im + W_f) − k2 u1 − k2 u2 − ṗ_em^d; thesis 5.11–5.12 drops the derivatives).
 #[allow(clippy::too_many_arguments)]
 pub fn reduced(
@@ -251,7 +251,7 @@ pub fn reduced(
     // a (5.11), correct as printed.
     let a = c.k1 * c.mu_a * op.W_c * (pra / pr) / (p.p_amb * pra_1);
     let eta = eta_c(p, op.W_c, op.p_im) * eta_tm(p, op.omega_t, op.T_em, op.p_em);
-    // b (5.11) with [1 − (p_amb/p_em)^μe] (spec §1; the OCR's (1 − p_amb/p_em)^μe is wrong).
+    // b (5.11) with [1 − (p_amb/p_em)^μe] (docs/controller.md#output-dynamics-bracket; the OCR's (1 − p_amb/p_em)^μe is wrong).
     let x_t = 1.0 - (p.p_amb / op.p_em).powf(c.mu_e);
     let b = x_t / pra_1 * op.T_em / (tau * p.T_amb) * p.c_pe * eta / p.c_pa;
     let k2 = p.R_e * op.T_em / p.V_em;

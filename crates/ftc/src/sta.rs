@@ -1,5 +1,5 @@
 //! The sliding-mode laws per channel, in normalised units, with their discretisations
-//! (spec `controller.md` §1, §4, §6).
+//! (docs/controller.md#laws, docs/controller.md#discretisation).
 //!
 //! Each law gives the desired ṡ (`v`, the thesis's ū), the proposed integrator rate (`zdot`,
 //! subject to the anti-windup of [`crate::antiwindup`]) and the discretised sign used by the
@@ -38,7 +38,7 @@ pub fn sig_half_bl(s: f64, eps: f64) -> f64 {
     if s.abs() >= eps { sig_half(s) } else { s / eps.sqrt() }
 }
 
-/// sat(s/ε) (boundary layer, spec §6).
+/// sat(s/ε) (boundary layer, docs/controller.md#discretisation).
 #[inline]
 pub fn sat_eps(s: f64, eps: f64) -> f64 {
     (s / eps).clamp(-1.0, 1.0)
@@ -61,7 +61,7 @@ pub struct LawOut {
 /// v = −k1 |s|^½ sgn s + z, ż = −k2 sgn s.
 ///
 /// * Euler: sgn(s_k).
-/// * Boundary layer: sgn → sat(s/ε) in ż (spec §6 "sign replaced by a saturation") and
+/// * Boundary layer: sgn → sat(s/ε) in ż (docs/controller.md#discretisation) and
 ///   |s|^½ sgn s → [`sig_half_bl`], so that the law is a damped linear PI inside the layer.
 /// * Implicit (Brogliato–Polyakov–Efimov): s⁺ and the set-valued sign solve
 ///   s⁺ + h k1 |s⁺|^½ σ + h² k2 σ = s + h z, σ ∈ Sgn(s⁺); v = (s⁺ − s)/h.
@@ -154,7 +154,7 @@ pub fn vgsta_bumpless_z(s: f64, v0: f64, k1: f64, k3: f64, disc: Discretisation,
     v0 + k1 * (sh + k3 * s)
 }
 
-/// ISM (spec §1 "ISM"; the thesis's (6.40) is degenerate): s = s_o + z_I,
+/// ISM (docs/controller.md#ism-formulation; the thesis's (6.40) is degenerate): s = s_o + z_I,
 /// v = −Λ s_o − M |s|^½ sgn s, ż_I = Λ s_o − σ z_I (Ioannou σ-term). Returns the law with
 /// `zdot` = ż_I and `sign` the discretised sgn(s) of the adaptive part (6.47).
 #[allow(clippy::too_many_arguments)]
@@ -193,7 +193,7 @@ pub fn pi(s: f64, z: f64, kp: f64, ki: f64) -> LawOut {
 mod tests {
     use super::*;
 
-    /// VGSTA gains at ρ = 0 with the spec §4 values: k1 = 3.0, k2 ≈ 2.66–2.68.
+    /// VGSTA gains at ρ = 0 with the values of docs/controller.md#default-gains: k1 = 3.0, k2 ≈ 2.66–2.68.
     #[test]
     fn vgsta_gain_formula() {
         let (k1, k2) = vgsta_gains(0.3, 0.5, 1.4, 0.0, 0.0, 10.0);

@@ -1,8 +1,8 @@
-//! Set-points: the λ_O^d / x_egr^d map lookup (spec `controller.md` §3), the corrected
-//! set-point transform to W_c^d, W_egr^d, p_im^d, p_em^d (spec §1 "Set-point transform"; thesis
+//! Set-points: the λ_O^d / x_egr^d map lookup (docs/controller.md#set-point-map), the corrected
+//! set-point transform to W_c^d, W_egr^d, p_im^d, p_em^d (docs/controller.md#set-point-transform; thesis
 //! §5.4.3, whose OCR has "β ½" for β², drops the exponent −1/μe of p_em^d, and writes p_im^d as
 //! an explicit "/k_e" although η_vol depends on p_im), and the τ_f prefilter with derivative
-//! feed-forward (spec §1 "Decoupling").
+//! feed-forward (docs/controller.md#prefilter).
 
 use airpath::{ActiveFaults, Derived, Inputs, Memory, Modes, Params, State};
 use serde::{Deserialize, Serialize};
@@ -12,7 +12,7 @@ use crate::model::{ModelConsts, compressor_speed, eta_vol};
 #[rustfmt::skip]
 pub mod table;
 
-/// One node of the generated set-point map: the optimum of spec §3 (variant with the
+/// One node of the generated set-point map: the optimum of docs/controller.md#set-point-map (variant with the
 /// reserve u_egr ≤ 40 %, u_vgt ≥ 25 %) and the full-model steady state there.
 #[allow(non_snake_case)]
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,7 +37,7 @@ pub struct SetpointNode {
 ///
 /// λ_O^d is interpolated as the product λ_O^d·u_δ (∝ the oxygen flow into the cylinders, which
 /// is smooth in u_δ), then divided by u_δ: λ^d itself varies like 1/u_δ and a bilinear
-/// interpolation of it is poor (spec §3). x_egr^d and the positions are interpolated directly.
+/// interpolation of it is poor (docs/controller.md#set-point-map). x_egr^d and the positions are interpolated directly.
 pub fn map_lookup(n_e: f64, u_delta: f64) -> SetpointNode {
     let ne = n_e.clamp(table::N_E[0], table::N_E[table::N_E.len() - 1]);
     let ud = u_delta.clamp(table::U_DELTA[0], table::U_DELTA[table::U_DELTA.len() - 1]);
@@ -156,7 +156,7 @@ impl Transform {
         &self.d.params
     }
 
-    /// W_c^d and W_egr^d from (λ^d, x^d) (spec §1: β and the root with β²).
+    /// W_c^d and W_egr^d from (λ^d, x^d) (docs/controller.md#compressor-flow-set-point: β and the root with β²).
     pub fn flows(&self, w_f: f64, lambda: f64, x: f64) -> (f64, f64) {
         let p = &self.d.params;
         let ofs = self.c.of_s;
@@ -166,7 +166,7 @@ impl Transform {
         (w_c, x / (1.0 - x) * w_c)
     }
 
-    /// p_im^d solving η_vol(p) p n_e V_d/(120 R_a T_im) = W_c^d + W_egr^d by Newton (spec §1).
+    /// p_im^d solving η_vol(p) p n_e V_d/(120 R_a T_im) = W_c^d + W_egr^d by Newton (docs/controller.md#intake-pressure-set-point).
     pub fn p_im(&self, n_e: f64, w_ei: f64, guess: f64) -> f64 {
         let p = &self.d.params;
         let k = n_e * self.c.ke_k;
@@ -186,7 +186,7 @@ impl Transform {
         x
     }
 
-    /// p_em^d from the corrected formula (spec §1) for given η_cmt and T_em.
+    /// p_em^d from the corrected formula (docs/controller.md#exhaust-pressure-set-point) for given η_cmt and T_em.
     pub fn p_em_formula(&self, w_c: f64, w_f: f64, p_im: f64, eta_cmt: f64, t_em: f64, bracket_min: f64) -> f64 {
         let p = &self.d.params;
         let x = p.c_pa * p.T_amb * ((p_im / p.p_amb).powf(self.c.mu_a) - 1.0) * w_c
@@ -195,7 +195,7 @@ impl Transform {
     }
 
     /// The full transform at (n_e, u_δ) for (λ^d, x^d): η_cmt and T_em are taken at the
-    /// set-point (spec §2): ω_t^d from the compressor map at (W_c^d, p_im^d), T_em^d, η_c, η_tm
+    /// set-point (docs/controller.md#set-point-transform): ω_t^d from the compressor map at (W_c^d, p_im^d), T_em^d, η_c, η_tm
     /// from the plant's static evaluation there, and a fixed point on p_em^d. Warm-started;
     /// allocation-free.
     pub fn targets(&self, n_e: f64, u_delta: f64, lambda: f64, x: f64, bracket_min: f64, warm: &mut Warm) -> Targets {
@@ -248,7 +248,7 @@ impl Transform {
 }
 
 /// First-order prefilter (time constant τ_f) of the targets that enter the sliding variables
-/// and the VGSTA gains, with the derivative fed forward in N (spec §1).
+/// and the VGSTA gains, with the derivative fed forward in N (docs/controller.md#prefilter).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Prefilter {
     /// Filtered W_c^d, p_em^d, p_im^d, W_egr^d, W_t^d.
@@ -277,7 +277,7 @@ impl Prefilter {
 mod tests {
     use super::*;
 
-    /// The corrected W_c^d solves the steady O2 balance quadratic (spec §1).
+    /// The corrected W_c^d solves the steady O2 balance quadratic (docs/controller.md#compressor-flow-set-point).
     #[test]
     fn quadratic_root() {
         let tr = Transform::new(&Params::default());
