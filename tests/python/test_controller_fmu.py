@@ -26,9 +26,19 @@ def test_interface_contract(ctrl_fmu):
         assert v[n].causality == "output" and v[n].type == "Real", n
     for n in ["fault_egr", "fault_vgt", "fault_leak"]:
         assert v[n].causality == "output" and v[n].type == "Boolean", n
-    # at most 17 outputs (fmpy --show-plot); the set-point, demand and saturation signals are locals
+    diagnosis = ["fault_egr_stuck", "fault_vgt_stuck", "fault_sensor_p_im", "fault_sensor_p_em", "fault_sensor_W_c"]
+    for n in diagnosis:
+        assert v[n].causality == "output" and v[n].type == "Boolean", n
+    assert v["diagnosis"].causality == "output" and v["diagnosis"].type == "Enumeration"
+    assert [i.name for i in v["diagnosis"].declaredType.items] == [
+        "NONE", "EGR_FLOW", "VGT_FLOW", "EGR_LEAK", "EGR_STUCK", "VGT_STUCK", "SENSOR_P_IM", "SENSOR_P_EM",
+        "SENSOR_W_C", "UNKNOWN"]
+    assert v["diagnosis_code"].causality == "output" and v["diagnosis_code"].type == "Integer"
+    assert v["sensor_bias_hat"].causality == "output" and v["sensor_bias_hat"].type == "Real"
+    # exactly 17 outputs (fmpy --show-plot); the set-point, demand and saturation signals are locals
     assert sorted(x.name for x in md.modelVariables if x.causality == "output") == sorted(
-        outputs + ["fault_egr", "fault_vgt", "fault_leak"])
+        outputs + ["fault_egr", "fault_vgt", "fault_leak", "diagnosis", "diagnosis_code", "sensor_bias_hat"]
+        + diagnosis)
     for n in ["lambda_O_ref", "x_egr_ref", "W_c_ref", "p_im_ref", "p_em_ref", "S_1", "S_2", "W_egr_dem", "W_t_dem"]:
         assert v[n].causality == "local" and v[n].type == "Real", n
     for n in ["sat_egr", "sat_vgt"]:
