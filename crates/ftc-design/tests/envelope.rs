@@ -209,3 +209,19 @@ fn estimates_do_not_drift_over_300_s_without_fault() {
 const DRIFT_MAX: f64 = 0.01;
 /// Largest change of the window mean of the leak estimate [kg/s].
 const LEAK_DRIFT_MAX: f64 = 0.002;
+
+/// With the default start positions and the plant started elsewhere (no bumpless start), no
+/// fault flag is raised: the actuators travel from the plant's positions to the first commands
+/// while the controller's replicas assume the commands (the diagnosis latched an EGR fault at
+/// 0.9 s at 28 of 112 envelope points for CESTA_L2 before its start-up settle).
+#[test]
+fn no_false_alarm_from_a_default_start_away_from_the_plant() {
+    for alg in [Algorithm::CESTA_L2, Algorithm::PI] {
+        for op in [(1250.0, 130.0), (1500.0, 90.0), (1750.0, 130.0), (2000.0, 50.0)] {
+            for start in [STARTS[0], STARTS[1], STARTS[2]] {
+                let tr = constant(alg, op, Some(start), false, Faults::default());
+                assert_eq!(flagged_time(&tr, 0.01), [0.0; 3], "{alg:?} at {op:?} from {start:?}: false alarm");
+            }
+        }
+    }
+}

@@ -738,6 +738,9 @@ impl Controller {
         // Diagnosis stage: residuals on the raw measurements with the acting EGR position and
         // this sample's VGT command.
         let class_before = self.diag.output().class;
+        if (self.out.samples as f64) * h < p.fdi_gate - 1e-9 {
+            self.diag.settle();
+        }
         let dg = *self.diag.update(pp, &self.consts, &op_raw, self.replica.position(), pv.pos, &p.diag_tuning(), h);
         if dg.class != class_before && (dg.class.is_sensor() || dg.class == Class::EGR_STUCK) {
             // The estimates had absorbed the isolated fault: it is explained now.

@@ -628,6 +628,19 @@ impl Diagnoser {
         }
     }
 
+    /// Start-up: discards the change-detection evidence (CUSUM statistics and the episode) while
+    /// the residual filters and the VGT replica keep running. The controller calls it for the
+    /// first `fdi_gate` after its first sample, while the actuators travel from wherever the
+    /// plant started to the first commands and the replicas do not yet describe them (a default
+    /// start away from the plant's positions otherwise latched a fault at once).
+    pub fn settle(&mut self) {
+        if self.sensor.is_specific() || self.path.iter().any(|c| c.is_specific()) {
+            return;
+        }
+        self.cusum = [Cusum::default(); N_RES];
+        self.end_episode();
+    }
+
     fn end_episode(&mut self) {
         self.active = false;
         self.path = [Class::NONE; 2];
