@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{01951ad4-5aba-3dd9-f3ac-7f5b95ee3501}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{677f56e5-9c11-4fc9-96d8-d75fdab0b0a1}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -187,7 +187,7 @@
     <ScalarVariable name="diagnosis" valueReference="225" description="Isolated fault class (UNKNOWN: detected, not yet isolable; see docs/diagnosis.md)" causality="output" variability="discrete">
       <Enumeration declaredType="Diagnosis"/>
     </ScalarVariable>
-    <ScalarVariable name="diagnosis_code" valueReference="226" description="Integer mirror of diagnosis (1 NONE, 2 EGR_FLOW, 3 VGT_FLOW, 4 EGR_LEAK, 5 EGR_STUCK, 6 VGT_STUCK, 7 SENSOR_P_IM, 8 SENSOR_P_EM, 9 SENSOR_W_C, 10 UNKNOWN) for importers without Enumeration support" causality="output" variability="discrete">
+    <ScalarVariable name="diagnosis_code" valueReference="226" description="Integer mirror of the Diagnosis Enumeration (1 NONE, 2 EGR_FLOW, 3 VGT_FLOW, 4 EGR_LEAK, 5 EGR_STUCK, 6 VGT_STUCK, 7 SENSOR_P_IM, 8 SENSOR_P_EM, 9 SENSOR_W_C, 10 UNKNOWN) for importers without Enumeration support" causality="output" variability="discrete">
       <Integer min="1" max="10"/>
     </ScalarVariable>
     <ScalarVariable name="sensor_bias_hat" valueReference="227" description="Estimated bias of the isolated sensor in that sensor's unit (Pa for p_im and p_em, kg/s for W_c); 0 when no sensor fault is isolated" causality="output" variability="continuous">

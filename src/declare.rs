@@ -281,6 +281,39 @@ pub const fn enumeration_rows<T, E: FmiEnum>(
     ]
 }
 
+/// A discrete Enumeration output `name` of type `E` and its Integer mirror `code_name` (the
+/// mirror's description [`FmiEnum::MIRROR_DESCRIPTION`] lists the codes): two rows on the same
+/// getter, neither depending directly on an input.
+pub const fn enumeration_output_rows<T, E: FmiEnum>(
+    vr: u32,
+    code_vr: u32,
+    name: &'static str,
+    code_name: &'static str,
+    get: fn(&T) -> i32,
+    description: &'static str,
+) -> [Var<T>; 2] {
+    [
+        Var {
+            vr,
+            name,
+            description,
+            causality: Causality::Output,
+            variability: Variability::Discrete,
+            depends_on: Some(&[]),
+            kind: Kind::Enumeration { type_name: E::TYPE_NAME, items: E::ITEMS, get, set: None },
+        },
+        Var {
+            vr: code_vr,
+            name: code_name,
+            description: E::MIRROR_DESCRIPTION,
+            causality: Causality::Output,
+            variability: Variability::Discrete,
+            depends_on: Some(&[]),
+            kind: Kind::Integer { min: Some(1), max: Some(E::ITEMS.len() as i32), get, set: None },
+        },
+    ]
+}
+
 /// The number of rows of a table made of `parts`.
 pub const fn table_len<T>(parts: &[&[Var<T>]]) -> usize {
     let (mut n, mut i) = (0, 0);

@@ -33,7 +33,7 @@ pub mod variables;
 
 use std::path::Path;
 
-pub use declare::{FmiEnum, Parameterised, Range, enumeration_rows};
+pub use declare::{FmiEnum, Parameterised, Range, enumeration_output_rows, enumeration_rows};
 pub use instance::Instance;
 pub use logger::{Level, Logger};
 pub use model_description::{guid, model_description};

@@ -279,7 +279,7 @@ impl Controller {
             u_vgt: p.u_vgt_start,
             u_delta_max: 250.0,
             // The FMU Enumeration value of NONE (Enumerations start at 1).
-            diagnosis_code: Class::NONE.code() + 1,
+            diagnosis_code: fmi2::FmiEnum::code(Class::NONE),
             ..Output::default()
         };
         let replica = EgrReplica::new(&plant, p.u_egr_start, p.sample_period)?;
@@ -327,7 +327,7 @@ impl Controller {
         self.det.check()?;
         self.diag.check(&self.plant, self.p.sample_period, &self.p.diag_tuning())?;
         self.check_finite()?;
-        if self.out.diagnosis_code != self.out.diagnosis.code() + 1 {
+        if self.out.diagnosis_code != fmi2::FmiEnum::code(self.out.diagnosis) {
             return Err(format!(
                 "diagnosis_code {} does not match diagnosis {:?}",
                 self.out.diagnosis_code, self.out.diagnosis
@@ -814,7 +814,7 @@ impl Controller {
         o.fault_vgt_type = self.det.kind[1] as i32;
         o.fault_leak = dg.path[0] == Class::EGR_LEAK || (self.leak.flag && open(0));
         o.diagnosis = dg.class;
-        o.diagnosis_code = dg.class.code() + 1;
+        o.diagnosis_code = fmi2::FmiEnum::code(dg.class);
         o.fault_egr_stuck = dg.path[0] == Class::EGR_STUCK;
         o.fault_vgt_stuck = dg.path[1] == Class::VGT_STUCK;
         o.fault_sensor_p_im = dg.sensor == Class::SENSOR_P_IM;

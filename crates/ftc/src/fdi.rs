@@ -84,114 +84,9 @@ impl Detector {
     }
 }
 
-/// Replica of the plant's EGR actuator (dead time τ_degr, lags τ_egr1, τ_egr2, overshoot
-/// K_egr; docs/plant-model.md#egr-actuator) driven by the controller's own commands: the valve position that acts
-/// now, for the nominal valve flow of the leak regression.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EgrReplica {
-    /// Command history (ring buffer, one entry per sample).
-    hist: Vec<f64>,
-    head: usize,
-    x1: f64,
-    x2: f64,
-    delay: f64,
-    tau1: f64,
-    tau2: f64,
-    k_egr: f64,
-}
-
-/// Largest EGR dead time the controller's replica accepts [s] (the plant's is 0.065 s).
-pub const TAU_DEGR_MAX: f64 = 0.5;
-
-/// Largest command history of the replica: ceil(τ_degr,max / Ts,min) + 3 entries (with the
-/// declared minimum sample period of [`crate::params::range::SAMPLE_PERIOD`]).
-pub const HIST_MAX: usize = 5003;
-
-impl EgrReplica {
-    /// History length for the dead time `delay` at sample period `h`, or `Err` if it is
-    /// outside the bounds ([`TAU_DEGR_MAX`], [`HIST_MAX`]) — never an allocation in proportion
-    /// to an unchecked parameter.
-    pub fn hist_len(delay: f64, h: f64) -> Result<usize, String> {
-        if !(delay.is_finite() && (0.0..=TAU_DEGR_MAX).contains(&delay)) {
-            return Err(format!("the EGR dead time tau_degr must be in [0, {TAU_DEGR_MAX}] s, got {delay}"));
-        }
-        let (lo, hi) = crate::params::range::SAMPLE_PERIOD;
-        if !(h.is_finite() && h >= lo && h <= hi) {
-            return Err(format!("the sample period must be in [{lo}, {hi}] s, got {h}"));
-        }
-        let n = ((delay / h).ceil() as usize + 3).max(4);
-        if n > HIST_MAX {
-            return Err(format!("EGR replica history of {n} samples exceeds {HIST_MAX}"));
-        }
-        Ok(n)
-    }
-
-    /// A replica at rest at `u0` for sample period `h` (history bounded by [`HIST_MAX`]).
-    pub fn new(p: &airpath::Params, u0: f64, h: f64) -> Result<Self, String> {
-        let n = Self::hist_len(p.tau_degr, h)?;
-        for (name, v) in [("tau_egr1", p.tau_egr1), ("tau_egr2", p.tau_egr2)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("the EGR actuator time constant {name} must be finite and > 0, got {v}"));
-            }
-        }
-        if !p.K_egr.is_finite() {
-            return Err(format!("K_egr must be finite, got {}", p.K_egr));
-        }
-        Ok(EgrReplica {
-            hist: vec![u0; n],
-            head: 0,
-            x1: u0,
-            x2: u0,
-            delay: p.tau_degr,
-            tau1: p.tau_egr1,
-            tau2: p.tau_egr2,
-            k_egr: p.K_egr,
-        })
-    }
-
-    /// Checks a deserialized replica against the plant parameters and sample period it must
-    /// have been made for: history length and head in range, constants equal, values finite.
-    pub fn check(&self, p: &airpath::Params, h: f64) -> Result<(), String> {
-        let n = Self::hist_len(p.tau_degr, h)?;
-        if self.hist.len() != n {
-            return Err(format!("EGR replica history has {} entries, expected {n}", self.hist.len()));
-        }
-        if self.head >= n {
-            return Err(format!("EGR replica head {} is outside its history of {n}", self.head));
-        }
-        if (self.delay, self.tau1, self.tau2, self.k_egr) != (p.tau_degr, p.tau_egr1, p.tau_egr2, p.K_egr) {
-            return Err("EGR replica constants differ from the plant parameters".to_string());
-        }
-        if !self.hist.iter().chain([&self.x1, &self.x2]).all(|v| v.is_finite()) {
-            return Err("EGR replica state is not finite".to_string());
-        }
-        Ok(())
-    }
-
-    /// Records the command of this sample and advances the lags over one sample; returns the
-    /// effective position at the start of the next sample.
-    pub fn step(&mut self, cmd: f64, h: f64) -> f64 {
-        let n = self.hist.len();
-        if n == 0 {
-            // Unreachable after `new` / `check`; never a division by zero.
-            return self.position();
-        }
-        self.head = (self.head + 1) % n;
-        self.hist[self.head] = cmd;
-        // Delayed input at the middle of the coming interval: the command of sample
-        // k − ceil(d − 0.5).
-        let back = ((self.delay / h) - 0.5).ceil().max(0.0) as usize;
-        let ud = self.hist[(self.head + n - back.min(n - 1)) % n];
-        self.x1 += (1.0 - (-h / self.tau1).exp()) * (ud - self.x1);
-        self.x2 += (1.0 - (-h / self.tau2).exp()) * (ud - self.x2);
-        self.position()
-    }
-
-    /// Effective position K x1 − (K − 1) x2 [%].
-    pub fn position(&self) -> f64 {
-        self.k_egr * self.x1 - (self.k_egr - 1.0) * self.x2
-    }
-}
+/// The EGR valve replica (the valve position that acts now, for the nominal valve flow of the
+/// leak regression) is the generic actuator replica of [`crate::diagnosis::replica`].
+pub use crate::diagnosis::replica::{EgrReplica, HIST_MAX, TAU_D_MAX as TAU_DEGR_MAX};
 
 /// Additive EGR leak estimator: regularised, exponentially weighted least squares of the
 /// balance-measured excess EGR flow E = W_egr,meas − W_nom(ũ_egr) on (W_nom, 0.1 kg/s), i.e.
@@ -479,19 +374,5 @@ mod tests {
             l.update(1.5e5, w_c, w_c + 0.03, 3.9e6, 0.0, true, &tune, h);
         }
         assert!(!l.flag);
-    }
-
-    #[test]
-    fn replica_delays_and_lags() {
-        let p = airpath::Params::default();
-        let mut r = EgrReplica::new(&p, 20.0, 0.01).unwrap();
-        let mut pos = vec![];
-        for _ in 0..100 {
-            pos.push(r.step(40.0, 0.01));
-        }
-        assert_eq!(pos[4], 20.0, "dead time");
-        assert!(pos[8] > 20.0);
-        assert!((pos[99] - 40.0).abs() < 0.5);
-        assert!(pos.iter().any(|&x| x > 40.0), "overshoot of K_egr");
     }
 }

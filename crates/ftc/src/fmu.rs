@@ -20,6 +20,7 @@ use fmi2::{CallResult, Failure, Fmi2Res, Logger, ModelInfo, Parameterised, SetRe
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, Measurements, Output};
+use crate::diagnosis::Class;
 use crate::params::Params;
 
 /// Relative tolerance of a sample instant at a step boundary: doStep(t, h) processes the
@@ -178,19 +179,27 @@ const INPUT_RANGES: [(f64, f64); 9] = [
     (0.0, 0.99),    // x_egr_ref_in
 ];
 
-/// Items of the `Diagnosis` enumeration (value = position + 1 = `diagnosis_code`), in the
-/// order of [`crate::diagnosis::Class::ALL`].
-pub const DIAGNOSIS_ITEMS: &[(&str, &str)] = &[
-    ("NONE", "No fault detected"),
-    ("EGR_FLOW", "Multiplicative EGR flow fault"),
-    ("VGT_FLOW", "Multiplicative VGT flow fault"),
-    ("EGR_LEAK", "Additive EGR leak"),
-    ("EGR_STUCK", "EGR valve stuck"),
-    ("VGT_STUCK", "VGT stuck"),
-    ("SENSOR_P_IM", "Bias of the p_im sensor"),
-    ("SENSOR_P_EM", "Bias of the p_em sensor"),
-    ("SENSOR_W_C", "Bias of the W_c sensor"),
-    ("UNKNOWN", "A fault is detected but not (yet) isolated"),
+/// The `diagnosis` output (Enumeration [`Class`], declared once in `diagnosis::class`) and its
+/// Integer mirror `diagnosis_code`.
+const DIAGNOSIS: [Var<AirPathFTC>; 2] = fmi2::enumeration_output_rows::<AirPathFTC, Class>(
+    225,
+    226,
+    "diagnosis",
+    "diagnosis_code",
+    |m: &AirPathFTC| m.out().diagnosis_code,
+    "Isolated fault class (UNKNOWN: detected, not yet isolable; see docs/diagnosis.md)",
+);
+
+/// The outputs after `diagnosis_code`.
+const DIAGNOSIS_TAIL: &[Var<AirPathFTC>] = &[
+    Var::output(
+        227,
+        "sensor_bias_hat",
+        None,
+        |m: &AirPathFTC| m.out().sensor_bias_hat,
+        "Estimated bias of the isolated sensor in that sensor's unit (Pa for p_im and p_em, kg/s for W_c); 0 when no sensor fault is isolated",
+    )
+    .depends_on(&[]),
 ];
 
 /// Inputs, outputs and the 2xx locals. The outputs are computed at the samples inside
@@ -406,37 +415,6 @@ const SIGNALS: &[Var<AirPathFTC>] = &[
         "Bias of the W_c sensor isolated; the controller then uses W_c - sensor_bias_hat",
     )
     .depends_on(&[]),
-    Var {
-        vr: 225,
-        name: "diagnosis",
-        description: "Isolated fault class (UNKNOWN: detected, not yet isolable; see docs/diagnosis.md)",
-        causality: fmi2::Causality::Output,
-        variability: fmi2::Variability::Discrete,
-        depends_on: Some(&[]),
-        kind: fmi2::Kind::Enumeration {
-            type_name: "Diagnosis",
-            items: DIAGNOSIS_ITEMS,
-            get: |m: &AirPathFTC| m.out().diagnosis_code,
-            set: None,
-        },
-    },
-    Var {
-        vr: 226,
-        name: "diagnosis_code",
-        description: "Integer mirror of diagnosis (1 NONE, 2 EGR_FLOW, 3 VGT_FLOW, 4 EGR_LEAK, 5 EGR_STUCK, 6 VGT_STUCK, 7 SENSOR_P_IM, 8 SENSOR_P_EM, 9 SENSOR_W_C, 10 UNKNOWN) for importers without Enumeration support",
-        causality: fmi2::Causality::Output,
-        variability: fmi2::Variability::Discrete,
-        depends_on: Some(&[]),
-        kind: fmi2::Kind::Integer { min: Some(1), max: Some(10), get: |m: &AirPathFTC| m.out().diagnosis_code, set: None },
-    },
-    Var::output(
-        227,
-        "sensor_bias_hat",
-        None,
-        |m: &AirPathFTC| m.out().sensor_bias_hat,
-        "Estimated bias of the isolated sensor in that sensor's unit (Pa for p_im and p_em, kg/s for W_c); 0 when no sensor fault is isolated",
-    )
-    .depends_on(&[]),
 ];
 
 /// Locals (value references 6xx).
@@ -557,7 +535,7 @@ const LOCALS: &[Var<AirPathFTC>] = &[
 pub static VARIABLES: [Var<AirPathFTC>; fmi2::declare::table_len(PARTS)] = fmi2::declare::concat_table(PARTS);
 
 const PARAMETERS: [Var<AirPathFTC>; Params::ROWS] = Params::variables::<AirPathFTC>();
-const PARTS: &[&[Var<AirPathFTC>]] = &[SIGNALS, &PARAMETERS, LOCALS];
+const PARTS: &[&[Var<AirPathFTC>]] = &[SIGNALS, &DIAGNOSIS, DIAGNOSIS_TAIL, &PARAMETERS, LOCALS];
 
 impl Parameterised<Params> for AirPathFTC {
     fn parameters(&self) -> &Params {

@@ -6,7 +6,9 @@
 //! Allocation-free per sample (the VGT replica's history is allocated once, like the EGR
 //! replica's); the whole state is serialisable and checked by [`Diagnoser::check`].
 
+pub mod class;
 pub mod cusum;
+pub mod fit;
 pub mod replica;
 pub mod residuals;
 
@@ -14,91 +16,11 @@ use airpath::Params as PlantParams;
 use serde::{Deserialize, Serialize};
 
 use crate::model::{ModelConsts, Operating};
+pub use class::Class;
+use class::{ALL_FAULTS, EGR_PATH, SENSORS, VGT_PATH};
 use cusum::Cusum;
+use fit::PathTest;
 use residuals::{N_RES, Point, Residuals};
-
-/// The isolated fault (FMU Enumeration `diagnosis`; the Integer `diagnosis_code` is the
-/// position in [`Class::ALL`]).
-#[allow(non_camel_case_types)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Class {
-    /// No fault detected.
-    #[default]
-    NONE,
-    /// Multiplicative EGR flow fault.
-    EGR_FLOW,
-    /// Multiplicative VGT flow fault.
-    VGT_FLOW,
-    /// Additive EGR leak.
-    EGR_LEAK,
-    /// EGR valve stuck.
-    EGR_STUCK,
-    /// VGT stuck.
-    VGT_STUCK,
-    /// p_im sensor bias.
-    SENSOR_P_IM,
-    /// p_em sensor bias.
-    SENSOR_P_EM,
-    /// W_c sensor bias.
-    SENSOR_W_C,
-    /// A fault is detected but not (yet) isolated.
-    UNKNOWN,
-}
-
-impl Class {
-    /// All classes in code order (code = index).
-    pub const ALL: [Class; 10] = [
-        Class::NONE,
-        Class::EGR_FLOW,
-        Class::VGT_FLOW,
-        Class::EGR_LEAK,
-        Class::EGR_STUCK,
-        Class::VGT_STUCK,
-        Class::SENSOR_P_IM,
-        Class::SENSOR_P_EM,
-        Class::SENSOR_W_C,
-        Class::UNKNOWN,
-    ];
-    /// The item names (FMU Enumeration items).
-    pub const NAMES: [&'static str; 10] = [
-        "NONE",
-        "EGR_FLOW",
-        "VGT_FLOW",
-        "EGR_LEAK",
-        "EGR_STUCK",
-        "VGT_STUCK",
-        "SENSOR_P_IM",
-        "SENSOR_P_EM",
-        "SENSOR_W_C",
-        "UNKNOWN",
-    ];
-
-    /// Integer code (0 NONE … 9 UNKNOWN).
-    pub fn code(self) -> i32 {
-        Class::ALL.iter().position(|c| *c == self).unwrap_or(9) as i32
-    }
-
-    /// Item name.
-    pub fn name(self) -> &'static str {
-        Class::NAMES[self.code() as usize]
-    }
-
-    /// Whether this names one fault (not NONE or UNKNOWN).
-    pub fn is_specific(self) -> bool {
-        !matches!(self, Class::NONE | Class::UNKNOWN)
-    }
-
-    /// Whether this is a sensor fault.
-    pub fn is_sensor(self) -> bool {
-        matches!(self, Class::SENSOR_P_IM | Class::SENSOR_P_EM | Class::SENSOR_W_C)
-    }
-}
-
-/// Candidate sets (bit i = class code i) of the structural isolation stage.
-const EGR_PATH: u16 = (1 << 1) | (1 << 3) | (1 << 4);
-const VGT_PATH: u16 = (1 << 2) | (1 << 5);
-const ALL_FAULTS: u16 = 0b01_1111_1110;
-const SENSORS: u16 = (1 << 6) | (1 << 7) | (1 << 8);
 
 /// Tuning of the diagnosis (controller parameters `diag_*`, ranges in
 /// [`crate::params::range`]; values measured by `scripts/diag_thresholds.sh`, see
@@ -144,85 +66,6 @@ impl Tuning {
         confirm: 0.6,
         clear: 5.0,
     };
-}
-
-/// Least-squares sums of one one-parameter fault model y = θ φ.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Fit {
-    /// Σ y².
-    pub yy: f64,
-    /// Σ y φ.
-    pub yp: f64,
-    /// Σ φ².
-    pub pp: f64,
-}
-
-impl Fit {
-    fn add(&mut self, y: f64, phi: f64) {
-        self.yy += y * y;
-        self.yp += y * phi;
-        self.pp += phi * phi;
-    }
-
-    /// The parameter θ = Σyφ / Σφ².
-    pub fn theta(&self) -> f64 {
-        if self.pp > 0.0 { self.yp / self.pp } else { 0.0 }
-    }
-
-    /// Sum of squared fit errors, ≥ 0.
-    pub fn ssr(&self) -> f64 {
-        if self.pp > 0.0 { (self.yy - self.yp * self.yp / self.pp).max(0.0) } else { self.yy }
-    }
-}
-
-/// Parametric tests of one actuator path: the fault models of the path fitted to the data since
-/// the path's CUSUM left zero.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct PathTest {
-    /// Fits of the path's models: EGR (flow gain, leak, stuck), VGT (flow gain, stuck, unused).
-    pub fits: [Fit; 3],
-    /// Samples in the fits.
-    pub n: u32,
-    /// Time since the path's CUSUM left zero [s].
-    pub rising: f64,
-    /// Index of the latched model, or −1.
-    pub chosen: i8,
-}
-
-impl PathTest {
-    fn reset(&mut self) {
-        *self = PathTest { chosen: self.chosen, ..PathTest::default() };
-    }
-
-    /// Normalised mean squared errors SSR/(n σ²) of the models (∞ where a model is excluded).
-    fn scores(&self, sigma: f64, m: usize, excluded: [bool; 3]) -> [f64; 3] {
-        let n = f64::from(self.n.max(1));
-        let mut s = [f64::INFINITY; 3];
-        for i in 0..m {
-            if !excluded[i] {
-                s[i] = self.fits[i].ssr() / (n * sigma * sigma);
-            }
-        }
-        s
-    }
-
-    /// The model that is accepted (mean squared error ≤ `fit_accept` σ²) and better than every
-    /// other one by a likelihood ratio of at least `fit_lr`: (SSR_other − SSR_best)/σ² divided
-    /// by the 2τ/h samples that the residual filter correlates (one independent sample each).
-    fn decide(&self, t: &Tuning, sigma: f64, m: usize, excluded: [bool; 3], h: f64) -> Option<usize> {
-        if f64::from(self.n) * h < t.fit_min {
-            return None;
-        }
-        let s = self.scores(sigma, m, excluded);
-        let (best, sb) =
-            s[..m].iter().enumerate().fold((0, f64::INFINITY), |a, (i, v)| if *v < a.1 { (i, *v) } else { a });
-        if sb.is_nan() || sb > t.fit_accept {
-            return None;
-        }
-        let n_ind = f64::from(self.n) * h / (2.0 * t.tau);
-        let separated = (0..m).filter(|i| *i != best).all(|i| (s[i] - sb) * n_ind >= t.fit_lr);
-        separated.then_some(best)
-    }
 }
 
 /// Diagnosis outputs of one sample.
@@ -460,7 +303,7 @@ impl Diagnoser {
         let s = self.seen;
         let path_latched = self.path.iter().any(|c| c.is_specific());
         let sensor_cand: Option<u16> = if self.sensor.is_specific() {
-            Some(1 << self.sensor.code())
+            Some(self.sensor.bit())
         } else {
             // With r_comp alarmed, the VGT residual tells the two sensors of the compressor map
             // apart by its size: a W_c bias b gives r_comp = b and r_vgt = b (W_t from the
@@ -468,13 +311,13 @@ impl Diagnoser {
             // balances uses only pressure differences, W_t,nom no p_im).
             let wc_like = r[4] * r[0] > 0.0 && r[4].abs() >= 0.5 * r[0].abs();
             match (s[0], s[2]) {
-                (true, _) if wc_like => Some(1 << Class::SENSOR_W_C.code()),
-                (true, _) => Some(1 << Class::SENSOR_P_IM.code()),
-                (false, true) => Some(1 << Class::SENSOR_P_EM.code()),
+                (true, _) if wc_like => Some(Class::SENSOR_W_C.bit()),
+                (true, _) => Some(Class::SENSOR_P_IM.bit()),
+                (false, true) => Some(Class::SENSOR_P_EM.bit()),
                 (false, false) if s[1] => Some(SENSORS),
                 // Both flow residuals at once and no turbo residual: of the single faults only a
                 // p_em bias does this (its turbo residuals are the weakest).
-                (false, false) if s[3] && s[4] && !path_latched => Some(1 << Class::SENSOR_P_EM.code()),
+                (false, false) if s[3] && s[4] && !path_latched => Some(Class::SENSOR_P_EM.bit()),
                 _ => None,
             }
         };
@@ -484,7 +327,7 @@ impl Diagnoser {
             None => {
                 let part = |k: usize, set: u16| {
                     if self.path[k].is_specific() {
-                        1 << self.path[k].code()
+                        self.path[k].bit()
                     } else if s[3 + k] {
                         set
                     } else {
@@ -535,7 +378,7 @@ impl Diagnoser {
             }
         }
         if self.sensor.is_specific() {
-            o.candidates = 1 << self.sensor.code();
+            o.candidates = self.sensor.bit();
         }
         // Estimates of the isolated classes.
         let sc0 = self.paths[0].scores(t.fit_sigma[0], 3, [false, self.paths[0].fits[1].theta() <= 0.0, false]);

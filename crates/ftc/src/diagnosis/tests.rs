@@ -161,11 +161,3 @@ fn non_isolable_cases_are_reported_honestly() {
     let r = run(Faults { egr_stuck_time: 5.0, vgt_stuck_time: 5.0, ..Faults::default() }, 10.0, hold);
     assert_eq!(r.classes, vec![(0.0, Class::NONE)]);
 }
-
-#[test]
-fn class_codes_and_names() {
-    for (i, c) in Class::ALL.iter().enumerate() {
-        assert_eq!(c.code(), i as i32);
-        assert_eq!(c.name(), Class::NAMES[i]);
-    }
-}

@@ -1,0 +1,85 @@
+//! Parametric tests of the fault models of one actuator path (docs/diagnosis.md#isolation-logic,
+//! step 3): one-parameter least-squares fits, their scores and the likelihood-ratio decision.
+
+use serde::{Deserialize, Serialize};
+
+use super::Tuning;
+
+/// Least-squares sums of one one-parameter fault model y = θ φ.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Fit {
+    /// Σ y².
+    pub yy: f64,
+    /// Σ y φ.
+    pub yp: f64,
+    /// Σ φ².
+    pub pp: f64,
+}
+
+impl Fit {
+    pub(crate) fn add(&mut self, y: f64, phi: f64) {
+        self.yy += y * y;
+        self.yp += y * phi;
+        self.pp += phi * phi;
+    }
+
+    /// The parameter θ = Σyφ / Σφ².
+    pub fn theta(&self) -> f64 {
+        if self.pp > 0.0 { self.yp / self.pp } else { 0.0 }
+    }
+
+    /// Sum of squared fit errors, ≥ 0.
+    pub fn ssr(&self) -> f64 {
+        if self.pp > 0.0 { (self.yy - self.yp * self.yp / self.pp).max(0.0) } else { self.yy }
+    }
+}
+
+/// Parametric tests of one actuator path: the fault models of the path fitted to the data since
+/// the path's CUSUM left zero.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PathTest {
+    /// Fits of the path's models: EGR (flow gain, leak, stuck), VGT (flow gain, stuck, unused).
+    pub fits: [Fit; 3],
+    /// Samples in the fits.
+    pub n: u32,
+    /// Time since the path's CUSUM left zero [s].
+    pub rising: f64,
+    /// Index of the latched model, or −1.
+    pub chosen: i8,
+}
+
+impl PathTest {
+    pub(crate) fn reset(&mut self) {
+        *self = PathTest { chosen: self.chosen, ..PathTest::default() };
+    }
+
+    /// Normalised mean squared errors SSR/(n σ²) of the models (∞ where a model is excluded).
+    pub(crate) fn scores(&self, sigma: f64, m: usize, excluded: [bool; 3]) -> [f64; 3] {
+        let n = f64::from(self.n.max(1));
+        let mut s = [f64::INFINITY; 3];
+        for i in 0..m {
+            if !excluded[i] {
+                s[i] = self.fits[i].ssr() / (n * sigma * sigma);
+            }
+        }
+        s
+    }
+
+    /// The model that is accepted (mean squared error ≤ `fit_accept` σ²) and better than every
+    /// other one by a likelihood ratio of at least `fit_lr`: (SSR_other − SSR_best)/σ² divided
+    /// by the 2τ/h samples that the residual filter correlates (one independent sample each).
+    pub(crate) fn decide(&self, t: &Tuning, sigma: f64, m: usize, excluded: [bool; 3], h: f64) -> Option<usize> {
+        if f64::from(self.n) * h < t.fit_min {
+            return None;
+        }
+        let s = self.scores(sigma, m, excluded);
+        let (best, sb) =
+            s[..m].iter().enumerate().fold((0, f64::INFINITY), |a, (i, v)| if *v < a.1 { (i, *v) } else { a });
+        if sb.is_nan() || sb > t.fit_accept {
+            return None;
+        }
+        let n_ind = f64::from(self.n) * h / (2.0 * t.tau);
+        let separated = (0..m).filter(|i| *i != best).all(|i| (s[i] - sb) * n_ind >= t.fit_lr);
+        separated.then_some(best)
+    }
+}
