@@ -9,7 +9,7 @@
 
 use airpath::Faults;
 
-use crate::sim::{Drive, FastCycle, Noise, RunConfig, Sample, Segment, run_cfg};
+use crate::sim::{Drive, FastCycle, Noise, Rng, RunConfig, Sample, Segment, run_cfg};
 use ftc::diagnosis::Class;
 use ftc::params::{Algorithm, Params};
 
@@ -24,6 +24,58 @@ pub const CASES: [(Class, [f64; 2]); 8] = [
     (Class::SENSOR_P_EM, [8000.0, -8000.0]),
     (Class::SENSOR_W_C, [0.01, -0.01]),
 ];
+
+/// Magnitude ranges |m| ∈ [lo, hi] of the seeded random slice (a random sign; the stuck
+/// classes: the direction of the u_δ step). Each range starts at or above the grid's smallest
+/// magnitude relative to its detection threshold (the grid's column "fault/threshold"); the
+/// leak is positive.
+pub const RANDOM_RANGES: [(Class, f64, f64); 8] = [
+    (Class::EGR_FLOW, 0.15, 0.22),
+    (Class::VGT_FLOW, 0.10, 0.15),
+    (Class::EGR_LEAK, 0.012, 0.035),
+    (Class::EGR_STUCK, 1.0, 1.0),
+    (Class::VGT_STUCK, 1.0, 1.0),
+    (Class::SENSOR_P_IM, 4000.0, 7000.0),
+    (Class::SENSOR_P_EM, 7000.0, 10000.0),
+    (Class::SENSOR_W_C, 0.008, 0.013),
+];
+
+/// One case of the random slice.
+#[derive(Clone, Copy, Debug)]
+pub struct Case {
+    /// Algorithm.
+    pub alg: Algorithm,
+    /// Operating point n_e [rpm], u_δ [mg/cycle].
+    pub point: (f64, f64),
+    /// Class and magnitude.
+    pub class: Class,
+    /// Magnitude (signed).
+    pub mag: f64,
+    /// Onset [s].
+    pub t0: f64,
+    /// Noise seed.
+    pub seed: u64,
+}
+
+/// The seeded random slice: `per_class` cases of every class, each at a random point of the
+/// envelope (n_e ∈ [1000, 2000] rpm, u_δ ∈ [50, 210] mg), a random onset in [8, 15] s, a random
+/// magnitude of [`RANDOM_RANGES`] with a random sign and a random algorithm of `algs`.
+pub fn random_cases(seed: u64, per_class: usize, algs: &[Algorithm]) -> Vec<Case> {
+    let mut r = Rng::new(seed);
+    let mut out = vec![];
+    for (class, lo, hi) in RANDOM_RANGES {
+        for _ in 0..per_class {
+            let alg = algs[(r.next_u64() % algs.len().max(1) as u64) as usize];
+            let point = (r.range(1000.0, 2000.0).round(), r.range(50.0, 210.0).round());
+            let t0 = (r.range(8.0, 15.0) * 100.0).round() / 100.0;
+            // A leak is an additional flow: positive.
+            let sign = if r.uniform() < 0.5 && class != Class::EGR_LEAK { -1.0 } else { 1.0 };
+            let mag = sign * r.range(lo, hi);
+            out.push(Case { alg, point, class, mag, t0, seed: r.next_u64() });
+        }
+    }
+    out
+}
 
 /// Time from the onset to the u_δ step [s].
 pub const STEP_DELAY: f64 = 1.0;
@@ -61,6 +113,12 @@ pub struct Res {
     pub injected: Class,
     /// Magnitude.
     pub mag: f64,
+    /// Algorithm, operating point (n_e, u_δ) and onset of the run.
+    pub alg: Algorithm,
+    /// Operating point.
+    pub point: (f64, f64),
+    /// Onset [s].
+    pub t0: f64,
     /// Diagnosed class at the end of the run.
     pub diagnosed: Class,
     /// A wrong-class flag after the onset: another specific class reported, or fault_egr /
@@ -74,6 +132,10 @@ pub struct Res {
     pub t_iso: f64,
     /// Relative error of the class's estimate at the end (NaN for the stuck classes).
     pub est_err: f64,
+    /// The actuator of the class's path (EGR for the EGR classes, VGT for the VGT classes) was
+    /// saturated (at a range or slew-rate limit, the controller's flag) in more than half of the
+    /// last 3 s (where the flow-fault estimate target does not apply).
+    pub saturated: bool,
     /// Tracking: max |x_egr − x^d|, max |λ_O − λ^d| from 3 s after the isolation; steady
     /// |mean(x_egr − x^d)|, |mean(λ_O − λ^d)| over the last 3 s.
     pub track: [f64; 4],
@@ -102,11 +164,11 @@ pub fn run_case(alg: Algorithm, n: f64, d: f64, class: Class, mag: f64, t0: f64,
         ..RunConfig::thesis(t0 + 10.0)
     };
     let tr = run_cfg(&p, &cfg)?;
-    Ok(evaluate(&tr, class, mag, t0, p.diag_drift[main_residual(class)]))
+    Ok(evaluate(&tr, (alg, (n, d)), class, mag, t0, p.diag_drift[main_residual(class)]))
 }
 
-/// Evaluates a faulty run.
-pub fn evaluate(tr: &[Sample], class: Class, mag: f64, t0: f64, nu: f64) -> Res {
+/// Evaluates a faulty run of algorithm and operating point `run`.
+pub fn evaluate(tr: &[Sample], run: (Algorithm, (f64, f64)), class: Class, mag: f64, t0: f64, nu: f64) -> Res {
     let after: Vec<&Sample> = tr.iter().filter(|s| s.t >= t0 - 1e-9).collect();
     let early = tr.iter().any(|s| s.t < t0 - 1e-9 && s.diagnosis != Class::NONE);
     let t_det = after.iter().find(|s| s.diagnosis != Class::NONE).map_or(f64::NAN, |s| s.t - t0);
@@ -145,7 +207,25 @@ pub fn evaluate(tr: &[Sample], class: Class, mag: f64, t0: f64, nu: f64) -> Res 
     }
     let k = main_residual(class);
     let ratio = after.iter().fold(0.0f64, |m, s| m.max(s.diag_r[k].abs())) / nu;
-    Res { injected: class, mag, diagnosed: last.diagnosis, wrong, early, t_det, t_iso, est_err, track, ratio }
+    let flag = if matches!(class, Class::VGT_FLOW | Class::VGT_STUCK) { 4 } else { 3 };
+    let end: Vec<&Sample> = tr.iter().filter(|s| s.t >= last.t - 3.0).collect();
+    let saturated = 2 * end.iter().filter(|s| s.flags[flag]).count() > end.len();
+    Res {
+        injected: class,
+        mag,
+        alg: run.0,
+        point: run.1,
+        t0,
+        diagnosed: last.diagnosis,
+        wrong,
+        early,
+        t_det,
+        t_iso,
+        est_err,
+        saturated,
+        track,
+        ratio,
+    }
 }
 
 /// Whether a fault-free run raised anything (diagnosis or any fault flag); the first such sample.

@@ -1,15 +1,17 @@
 //! Diagnosis targets of issue 10 on a seeded subset of the benchmark (docs/diagnosis.md#benchmark;
 //! the full benchmark is `cargo run --release -p ftc-design --example diagnosis`): three algorithms,
 //! four envelope points, every fault class at its first magnitude, onset 10 s, with sensor
-//! noise; plus fault-free runs on the thesis profile and a fast cycle with noise. About 20 s in
-//! release.
+//! noise; a seeded random slice off the grid; plus fault-free runs on the thesis profile and a
+//! fast cycle with noise. About 30 s in release.
 
 use ftc::diagnosis::Class;
 use ftc::{Algorithm, Params};
-use ftc_design::diag_bench::{CASES, Res, first_alarm, run_case};
+use ftc_design::diag_bench::{CASES, Res, first_alarm, random_cases, run_case};
 use ftc_design::sim::{Drive, FastCycle, Noise, RunConfig, run_cfg};
 
 const ALGS: [Algorithm; 3] = [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE, Algorithm::STA];
+/// Measured share of correct diagnoses on the random slice of `isolation_off_the_grid`.
+const CORRECT_OFF_GRID: f64 = 0.91;
 const POINTS: [(f64, f64); 4] = [(1000.0, 130.0), (1500.0, 50.0), (1500.0, 210.0), (2000.0, 130.0)];
 
 fn faulty() -> Vec<(Algorithm, (f64, f64), Res)> {
@@ -42,11 +44,11 @@ fn isolation_estimates_and_tracking_on_a_seeded_subset() {
     let correct = runs.iter().filter(|(_, _, r)| r.diagnosed == r.injected).count() as f64 / n;
     let wrong = runs.iter().filter(|(_, _, r)| r.wrong).count() as f64 / n;
     eprintln!("correct {:.3}, wrong-class {:.3} of {n} runs", correct, wrong);
-    // Issue target 95 %; measured on this subset 0.948 (the misses: EGR +15 % at 1000 rpm,
-    // where the fault is 1.5 times its threshold and the u_δ step hardly changes the valve
-    // flow, stays UNKNOWN, honestly; a VGT stuck without enough command move stays
+    // Issue target 95 %; measured on this subset 0.958 (92 of 96; the misses: EGR +15 % at
+    // 1000 rpm, where the fault is about twice its threshold and the u_δ step hardly changes the
+    // valve flow, stays UNKNOWN, honestly; a VGT stuck without enough command move stays
     // undetected). This guards the measured level, docs/diagnosis.md#benchmark.
-    assert!(correct >= 0.93, "diagnosed = injected in {correct}");
+    assert!(correct >= 0.95, "diagnosed = injected in {correct}");
     assert!(wrong <= 0.02, "wrong-class flags in {wrong}");
     assert!(runs.iter().all(|(_, _, r)| !r.early), "an alarm before the onset");
     // Every magnitude is at least 1.5 times its detection threshold (residual / drift); a stuck
@@ -70,6 +72,33 @@ fn isolation_estimates_and_tracking_on_a_seeded_subset() {
             _ => {}
         }
     }
+}
+
+/// Off the grid: the seeded random slice of the benchmark (random points, onsets, magnitudes),
+/// six cases per class, each with one of the three algorithms.
+#[test]
+fn isolation_off_the_grid() {
+    let cases = random_cases(4242, 6, &ALGS);
+    let runs: Vec<Res> =
+        cases.iter().map(|c| run_case(c.alg, c.point.0, c.point.1, c.class, c.mag, c.t0, c.seed).unwrap()).collect();
+    let n = runs.len() as f64;
+    for (c, r) in cases.iter().zip(&runs) {
+        if r.diagnosed != r.injected || r.wrong || r.early {
+            eprintln!(
+                "{c:?}: {:?} wrong {} early {} det {:.2} iso {:.2}",
+                r.diagnosed, r.wrong, r.early, r.t_det, r.t_iso
+            );
+        }
+    }
+    let correct = runs.iter().filter(|r| r.diagnosed == r.injected).count() as f64 / n;
+    let wrong = runs.iter().filter(|r| r.wrong).count() as f64 / n;
+    eprintln!("random slice: correct {correct:.3}, wrong-class {wrong:.3} of {n} runs");
+    // Measured 44 of 48 (0.917; the misses: an EGR flow fault and two stuck EGR valves near
+    // 1000 rpm that stay UNKNOWN, a stuck VGT the command never moves away from); guards that
+    // level (docs/diagnosis.md#benchmark).
+    assert!(correct >= CORRECT_OFF_GRID, "diagnosed = injected in {correct}");
+    assert!(wrong <= 0.02, "wrong-class flags in {wrong}");
+    assert!(runs.iter().all(|r| !r.early), "an alarm before the onset");
 }
 
 #[test]
