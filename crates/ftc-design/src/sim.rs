@@ -312,6 +312,16 @@ impl RunConfig {
 
 /// Runs the closed loop of `cfg` with the controller parameters `params`.
 pub fn run_cfg(params: &Params, cfg: &RunConfig) -> Result<Vec<Sample>, String> {
+    run_observed(params, cfg, |_, _| {})
+}
+
+/// [`run_cfg`], calling `observe` with the controller after every sample (its full outputs and
+/// state, e.g. for the output hashes of the `output_hashes` example).
+pub fn run_observed(
+    params: &Params,
+    cfg: &RunConfig,
+    mut observe: impl FnMut(f64, &Controller),
+) -> Result<Vec<Sample>, String> {
     let ts = params.sample_period;
     let (n0, d0) = cfg.drive.at(0.0);
     let nd = map_lookup(n0, d0);
@@ -352,6 +362,7 @@ pub fn run_cfg(params: &Params, cfg: &RunConfig) -> Result<Vec<Sample>, String> 
             x_egr_ref_in: 0.25,
         };
         let o = *ctl.step(t, &y);
+        observe(t, &ctl);
         for (name, v) in [
             ("u_egr", o.u_egr),
             ("u_vgt", o.u_vgt),
