@@ -1,0 +1,119 @@
+//! Stage 5, anti-windup and fault estimation: the integrators with directional conditional
+//! integration (`crate::antiwindup`, docs/controller.md#anti-windup) and the adaptation of Δ̂
+//! with the regressor Φ = Gn diag(U_cmd) (`crate::adaptation`,
+//! docs/controller.md#adaptive-fault-estimation), frozen while saturated and before the start-up
+//! transient is over.
+
+use super::Controller;
+use super::allocate::Allocation;
+use super::law::Linearised;
+use crate::adaptation::{adapt, regressor};
+use crate::antiwindup::directional;
+use crate::params::Algorithm;
+use crate::sta::LawOut;
+
+/// One step h of the integrators z with directional conditional integration: a row whose
+/// actuator is saturated (`sat` side) integrates only back towards its range. `dv_dz` is the
+/// sign of ∂v/∂z of the law (−1 for ISM).
+pub(super) fn integrate(z: &mut [f64; 2], law: &[LawOut; 2], sat: [i8; 2], dv_dz: f64, h: f64) {
+    for i in 0..2 {
+        let zd = directional(law[i].zdot, sat[i], dv_dz);
+        z[i] += h * zd;
+    }
+}
+
+/// Which estimates adapt, and with which regressor weights, while an actuator is saturated
+/// (docs/controller.md#anti-windup, "Estimates under saturation"). The row of a saturated
+/// actuator is not served (the reallocation gives it up), so its sliding variable carries no
+/// fault information: with `freeze_all` that row is dropped from the weights and only the
+/// saturated actuator's estimate freezes, except during a set-point transient (`transient`),
+/// where both freeze because the large-signal model error would be learnt as a fault. Without
+/// `freeze_all`, each estimate freezes with its own actuator and both rows are used.
+pub(crate) fn saturated_adaptation(
+    sat: [i8; 2],
+    w: [f64; 2],
+    freeze_all: bool,
+    transient: bool,
+) -> ([bool; 2], [f64; 2]) {
+    let own = [sat[0] != 0, sat[1] != 0];
+    if !freeze_all {
+        return (own, w);
+    }
+    if own[0] || own[1] {
+        if transient {
+            return ([true, true], w);
+        }
+        let w = [if own[0] { 0.0 } else { w[0] }, if own[1] { 0.0 } else { w[1] }];
+        return (own, w);
+    }
+    ([false, false], w)
+}
+
+impl Controller {
+    /// Integrates the law's integrators and, for the adaptive laws, adapts Δ̂ at time `t`.
+    pub(super) fn integrate_and_adapt(&mut self, t: f64, lin: &Linearised, law: &[LawOut; 2], a: &Allocation) {
+        let p = &self.p;
+        let h = p.sample_period;
+        let dv_dz = if matches!(p.algorithm, Algorithm::ISM | Algorithm::ISM_ADAPTIVE) { -1.0 } else { 1.0 };
+        integrate(&mut self.z, law, a.sat, dv_dz, h);
+        if p.algorithm.adaptive() {
+            let phi = regressor(&lin.red.g, a.w_nom);
+            let w = match p.algorithm {
+                Algorithm::CESTA => [lin.k2[0] * law[0].sign, lin.k2[1] * law[1].sign],
+                // CESTA_L2: K1|s|^½ sgn s − z; ISM_ADAPTIVE: M|s|^½ sgn s, the term that carries
+                // the compensation (docs/controller.md#adaptive-fault-estimation).
+                _ => [law[0].w_l2, law[1].w_l2],
+            };
+            let transient = t - self.last_step < p.fdi_gate - 1e-9;
+            // No freeze while a leak is only suspected: a +20 % EGR over-flow at 1500–2000 rpm
+            // left L̂ just above half the leak threshold for good, and Δ̂_egr stayed frozen at
+            // about a quarter of the fault. A confirmed leak resets Δ̂_egr (in `monitor`).
+            let (mut frozen, w) = saturated_adaptation(a.sat, w, p.freeze_all, transient);
+            self.adapting |= self.started && t - self.last_step >= p.fdi_gate - 1e-9;
+            if !self.adapting {
+                frozen = [true, true];
+            }
+            adapt(&mut self.delta, &phi, w, p.gamma, p.phi0, h, frozen, p.delta_min, p.delta_max);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Anti-windup: the integrator of a saturated row moves only in the direction that brings
+    /// its actuator out of saturation (for STA-type laws, up at the upper limit and down at the
+    /// lower one; the other way round for ISM, whose v decreases with z) and is frozen in the
+    /// other; an unsaturated row integrates h·ż.
+    #[test]
+    fn integrator_freezes_at_a_limit() {
+        let up = LawOut { zdot: 2.0, ..LawOut::default() };
+        let down = LawOut { zdot: -2.0, ..LawOut::default() };
+        let h = 0.25;
+        let run = |law: [LawOut; 2], sat: [i8; 2], dv_dz: f64| {
+            let mut z = [1.0, 1.0];
+            integrate(&mut z, &law, sat, dv_dz, h);
+            z
+        };
+        assert_eq!(run([up, down], [0, 0], 1.0), [1.5, 0.5]);
+        assert_eq!(run([up, down], [1, 1], 1.0), [1.5, 1.0]);
+        assert_eq!(run([up, down], [-1, -1], 1.0), [1.0, 0.5]);
+        assert_eq!(run([up, down], [1, -1], 1.0), [1.5, 0.5]);
+        assert_eq!(run([up, down], [-1, 1], 1.0), [1.0, 1.0]);
+        assert_eq!(run([up, down], [1, 1], -1.0), [1.0, 0.5]);
+        assert_eq!(run([up, down], [-1, -1], -1.0), [1.5, 1.0]);
+    }
+
+    /// Under saturation only the served row drives the estimates, and only outside set-point
+    /// transients; without saturation nothing freezes.
+    #[test]
+    fn saturated_adaptation_drops_the_unserved_row() {
+        let w = [0.3, -0.2];
+        assert_eq!(saturated_adaptation([0, 0], w, true, true), ([false, false], w));
+        assert_eq!(saturated_adaptation([-1, 0], w, true, false), ([true, false], [0.0, -0.2]));
+        assert_eq!(saturated_adaptation([0, 1], w, true, false), ([false, true], [0.3, 0.0]));
+        assert_eq!(saturated_adaptation([0, 1], w, true, true), ([true, true], w));
+        assert_eq!(saturated_adaptation([0, 1], w, false, true), ([false, true], w));
+    }
+}

@@ -1,0 +1,88 @@
+//! Stage 6, fault detection and isolation: the additive EGR-leak estimate on the intake balance
+//! (`crate::fdi`), the diagnosis on the raw measurements (docs/diagnosis.md), the EGR replica
+//! (the valve position that acts now), the oxygen observer of the smoke limit (`crate::smoke`)
+//! and the Δ̂ detector, with the resets when a fault is explained by another estimate.
+
+use super::Controller;
+use super::allocate::Allocation;
+use crate::diagnosis::{Class, DiagOut};
+use crate::fdi::LeakTuning;
+use crate::model::{Operating, egr_flow, w_ei};
+use crate::smoke::Flows;
+
+/// What the outputs need from the FDI stage.
+pub(super) struct Monitor {
+    /// Detection gated (set-point transient within fdi_gate).
+    pub gated: bool,
+    /// Cylinder in-flow W_ei at the operating point [kg/s].
+    pub wei: f64,
+    /// Nominal valve flow at the replica (acting) position [kg/s].
+    pub w_nom_act: f64,
+    /// The diagnosis output of this sample.
+    pub dg: DiagOut,
+}
+
+impl Controller {
+    /// The FDI stage at time `t`: `op` the operating point of the control law, `op_raw` the
+    /// clamped raw measurements the diagnosis sees, `a` this sample's commands.
+    pub(super) fn monitor(&mut self, t: f64, op: &Operating, op_raw: &Operating, a: &Allocation) -> Monitor {
+        let p = &self.p;
+        let pp = &self.plant;
+        let h = p.sample_period;
+        // Leak estimate: intake-balance EGR flow against the nominal flow at the replica
+        // position (the valve position that acts now).
+        let gated = t - self.last_step < p.fdi_gate - 1e-9;
+        let wei = w_ei(pp, &self.consts, op.p_im, op.n_e);
+        let w_nom_act = egr_flow(pp, self.replica.position(), op.p_im, op.p_em, op.T_em);
+        let tune = LeakTuning {
+            window: p.leak_window,
+            ridge: p.leak_ridge,
+            threshold: p.leak_threshold,
+            hold: p.fdi_hold,
+            delta_max: p.leak_delta_max,
+            reset: p.leak_reset,
+        };
+        let rising = self.leak.update(op.p_im, op.W_c, wei, self.consts.k1, w_nom_act, gated, &tune, h);
+        // Diagnosis: residuals on the raw measurements with the acting EGR position and this
+        // sample's VGT command.
+        let class_before = self.diag.output().class;
+        if (self.out.samples as f64) * h < p.fdi_gate - 1e-9 {
+            self.diag.settle();
+        }
+        let dg = *self.diag.update(pp, &self.consts, op_raw, self.replica.position(), a.pv.pos, &p.diag_tuning(), h);
+        if dg.class != class_before && (dg.class.is_sensor() || dg.class == Class::EGR_STUCK) {
+            // The estimates had absorbed the isolated fault: it is explained now.
+            self.delta[0] = 0.0;
+            if dg.class.is_sensor() {
+                self.delta[1] = 0.0;
+            }
+            self.det.clear(0);
+            self.det.clear(1);
+        }
+        self.replica.step(a.pe.pos, h);
+        let flows = Flows {
+            w_c: op.W_c,
+            w_ei: wei,
+            w_egr: self.leak.w_egr_meas,
+            w_f: crate::model::w_f(&self.consts, op.u_delta, op.n_e),
+            p_im: op.p_im,
+            p_em: op.p_em,
+            t_em: op.T_em,
+        };
+        self.o2.update(pp, &self.consts, &flows, h);
+        if rising {
+            // The multiplicative estimate had absorbed the leak: it is explained now.
+            self.delta[0] = 0.0;
+            self.det.clear(0);
+        }
+        self.prev_egr_pos = a.pe.pos;
+        // Detection.
+        if p.algorithm.adaptive() {
+            self.det.update(self.delta, p.fdi_threshold, p.fdi_hold, gated, h);
+            if self.leak.flag {
+                self.det.clear(0);
+            }
+        }
+        Monitor { gated, wei, w_nom_act, dg }
+    }
+}
