@@ -1,23 +1,23 @@
 //! The controller: one sample per [`Controller::step`] call (allocation-free), in named stages
 //! that follow the order of the control law (`docs/controller.md#structure-of-one-sample`):
 //!
-//! 1. [`measure`]: measurement conditioning — the safety clamps and, with `diag_ftc`, the
+//! 1. `measure`: measurement conditioning — the safety clamps and, with `diag_ftc`, the
 //!    virtual sensor of an isolated sensor bias;
-//! 2. [`reference`]: λ_O^d, x_egr^d from the map (or the inputs) → W_c^d, W_egr^d, p_im^d,
+//! 2. `reference`: λ_O^d, x_egr^d from the map (or the inputs) → W_c^d, W_egr^d, p_im^d,
 //!    p_em^d (corrected transform, η_cmt and T_em at the set-point), set-point step detection,
 //!    the τ_f prefilter with derivative feed-forward and its detection gate;
-//! 3. [`law`]: the reduced model scheduled on the measured signals (η_cmt = η_c η_tm from the
+//! 3. `law`: the reduced model scheduled on the measured signals (η_cmt = η_c η_tm from the
 //!    maps), the sliding variables, the VGSTA gains, the bumpless start and the sliding-mode (or
 //!    PI) law → desired ṡ = v;
-//! 4. [`allocate`]: flows U = Gn⁻¹(v − N) (thesis 5.30–5.31), fault compensation
+//! 4. `allocate`: flows U = Gn⁻¹(v − N) (thesis 5.30–5.31), fault compensation
 //!    U_cmd = (U − [L̂, 0]) / (1 + Δ̂) → positions (thesis 4.28–4.33) inside the range and slew-rate
 //!    limits, saturation hysteresis, held stuck valves, priority reallocation;
-//! 5. [`adapt`]: directional conditional integration (anti-windup) and the adaptation
+//! 5. `adapt`: directional conditional integration (anti-windup) and the adaptation
 //!    Φ = Gn diag(U_cmd), frozen while saturated;
-//! 6. [`monitor`]: leak estimate, diagnosis, EGR replica, oxygen observer, detection;
-//! 7. [`outputs`]: the outputs of the sample.
+//! 6. `monitor`: leak estimate, diagnosis, EGR replica, oxygen observer, detection;
+//! 7. `outputs`: the outputs of the sample.
 //!
-//! [`checks`] holds the plant-parameter check and the re-validation of a restored state; [`io`]
+//! `checks` holds the plant-parameter check and the re-validation of a restored state; `io`
 //! the input and output records.
 
 use airpath::Params as PlantParams;
