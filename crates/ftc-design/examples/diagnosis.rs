@@ -327,8 +327,13 @@ fn report(res: &[Res], base: &[Res]) {
             .count();
         let points: std::collections::BTreeSet<String> =
             rs.iter().map(|r| format!("{:.0}/{:.0}", r.point.0, r.point.1)).collect();
+        let reference = if base.is_empty() {
+            "no fault-free reference runs".to_string()
+        } else {
+            format!("of these, the fault-free run of the same drive is outside too: {also_base}")
+        };
         println!(
-            "  {}: {} isolated runs at {} points, within both targets {}; outside: {} (of these, the fault-free run of the same drive is outside too: {also_base})",
+            "  {}: {} isolated runs at {} points, within both targets {}; outside: {} ({reference})",
             class.name(),
             rs.len(),
             points.len(),

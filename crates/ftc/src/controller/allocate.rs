@@ -65,8 +65,11 @@ impl Controller {
         let d = if adaptive { self.delta } else { [0.0; 2] };
         let leak_c = if self.leak.flag { self.leak.leak_comp } else { 0.0 };
         let mut u = red.flows_for(v);
-        let (elo, ehi) = rate_box(p.u_egr_min, p.u_egr_max, self.out.u_egr, p.rate_egr, self.started, h);
-        let (vlo, vhi) = rate_box(p.u_vgt_min, p.u_vgt_max, self.out.u_vgt, p.rate_vgt, self.started, h);
+        // The law's slew-rate box is around its own last command, without the diagnosis'
+        // active-test offset (docs/diagnosis.md#active-test).
+        let off = self.diag.probe_applied();
+        let (elo, ehi) = rate_box(p.u_egr_min, p.u_egr_max, self.out.u_egr - off[0], p.rate_egr, self.started, h);
+        let (vlo, vhi) = rate_box(p.u_vgt_min, p.u_vgt_max, self.out.u_vgt - off[1], p.rate_vgt, self.started, h);
         let inv_e = |w: f64| egr_position(pp, w, op.p_im, op.p_em, op.T_em, elo, ehi);
         let inv_v = |w: f64| vgt_position(pp, w, op.p_em, op.T_em, vlo, vhi);
         let stick_e = |q: Position| stick(q, self.prev_sat[0], p.u_egr_min, p.u_egr_max, p.sat_hyst);
@@ -112,10 +115,38 @@ impl Controller {
         if let Some(u) = hold_v {
             pv = held(pv, u, vlo, vhi);
         }
+        self.active_test(&mut pe, &mut pv, [hold_e.is_none(), hold_v.is_none()]);
         let sat = [pe.sat, pv.sat];
         self.prev_sat = sat;
+        let pp = &self.plant;
         let w_nom = [egr_flow(pp, pe.pos, op.p_im, op.p_em, op.T_em), vgt_flow(pp, pv.pos, op.p_em, op.T_em)];
         Allocation { u, pe, pv, sat, w_nom }
+    }
+}
+
+impl Controller {
+    /// Diagnosis stage, active test (docs/diagnosis.md#active-test): the diagnosis' bounded
+    /// command doublet added to the free (not held) actuators' positions, within the range and
+    /// the slew-rate limit around the last command; the offset really applied is recorded for
+    /// the next sample's law rate box. Nothing without `diag_ftc`.
+    fn active_test(&mut self, pe: &mut Position, pv: &mut Position, free: [bool; 2]) {
+        let p = &self.p;
+        let h = p.sample_period;
+        let mut applied = [0.0; 2];
+        if p.diag_ftc {
+            let off = self.diag.probe_offset();
+            let (law_e, law_v) = (pe.pos, pv.pos);
+            if free[0] {
+                let (lo, hi) = rate_box(p.u_egr_min, p.u_egr_max, self.out.u_egr, p.rate_egr, self.started, h);
+                pe.pos = (pe.pos + off[0]).clamp(lo, hi);
+            }
+            if free[1] {
+                let (lo, hi) = rate_box(p.u_vgt_min, p.u_vgt_max, self.out.u_vgt, p.rate_vgt, self.started, h);
+                pv.pos = (pv.pos + off[1]).clamp(lo, hi);
+            }
+            applied = [pe.pos - law_e, pv.pos - law_v];
+        }
+        self.diag.set_probe_applied(applied);
     }
 }
 

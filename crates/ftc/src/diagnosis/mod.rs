@@ -9,6 +9,7 @@
 pub mod class;
 pub mod cusum;
 pub mod fit;
+pub mod probe;
 pub mod replica;
 pub mod residuals;
 
@@ -45,6 +46,8 @@ pub struct Tuning {
     pub confirm: f64,
     /// An episode ends when every CUSUM statistic has been zero this long [s].
     pub clear: f64,
+    /// The active test (docs/diagnosis.md#active-test).
+    pub probe: probe::ProbeTuning,
 }
 
 impl Default for Tuning {
@@ -65,6 +68,7 @@ impl Tuning {
         fit_min: 0.5,
         confirm: 0.6,
         clear: 5.0,
+        probe: probe::ProbeTuning::DEFAULT,
     };
 }
 
@@ -125,6 +129,7 @@ pub struct Diagnoser {
     bias_mean: f64,
     bias_n: u32,
     vgt: replica::VgtReplica,
+    probe: probe::Probe,
     out: DiagOut,
 }
 
@@ -184,6 +189,7 @@ impl Diagnoser {
             bias_mean: 0.0,
             bias_n: 0,
             vgt: replica::VgtReplica::new(plant, u_vgt0, h)?,
+            probe: probe::Probe::new([0.0, u_vgt0]),
             out: DiagOut { candidates: ALL_FAULTS, ..DiagOut::default() },
         })
     }
@@ -191,6 +197,22 @@ impl Diagnoser {
     /// The latest outputs.
     pub fn output(&self) -> &DiagOut {
         &self.out
+    }
+
+    /// The active-test offsets to add to the next EGR and VGT commands [%]
+    /// (docs/diagnosis.md#active-test).
+    pub fn probe_offset(&self) -> [f64; 2] {
+        self.probe.offset()
+    }
+
+    /// The active-test offsets the controller applied to its last commands [%].
+    pub fn probe_applied(&self) -> [f64; 2] {
+        self.probe.applied()
+    }
+
+    /// Records the active-test offsets applied to this sample's commands [%].
+    pub fn set_probe_applied(&mut self, a: [f64; 2]) {
+        self.probe.set_applied(a);
     }
 
     /// The VGT position acting now (replica).
@@ -202,6 +224,7 @@ impl Diagnoser {
     pub fn check(&self, plant: &PlantParams, h: f64, t: &Tuning) -> Result<(), String> {
         self.res.check()?;
         self.vgt.check(plant, h)?;
+        self.probe.check(&t.probe)?;
         for (c, a) in self.cusum.iter().zip(t.alarm) {
             c.check(a)?;
         }
@@ -423,6 +446,12 @@ impl Diagnoser {
         o.sensor_bias_hat = self.bias_mean;
         o.sensor = self.sensor;
         o.path = self.path;
+        // Active test for the next sample: a path that is detected but not isolated, or whose
+        // actuator has not moved for a while (a stuck one cannot be excluded then).
+        let sensor = self.sensor.is_specific();
+        let unknown = [0, 1].map(|k| self.active && self.seen[3 + k] && !self.path[k].is_specific());
+        let allowed = [0, 1].map(|k| !sensor && !self.path[k].is_specific());
+        self.probe.update(&t.probe, [pos_egr, pos_vgt], unknown, allowed, h);
         o.class = if self.sensor.is_specific() {
             self.sensor
         } else if !self.active {
@@ -482,6 +511,7 @@ impl Diagnoser {
         }
         self.cusum = [Cusum::default(); N_RES];
         self.end_episode();
+        self.probe.idle([0.0, self.vgt.position()]);
     }
 
     fn end_episode(&mut self) {
