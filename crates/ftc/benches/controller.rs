@@ -27,19 +27,30 @@ fn main() {
         assert_eq!(inst.call(Call::SetReal, |i| i.set_real(&ins, &y)), 0);
         assert_eq!(inst.call(Call::ExitInitializationMode, |i| i.exit_initialization_mode()), 0);
         let n = 100_000;
-        let a0 = allocations();
-        let t0 = Instant::now();
-        for k in 0..n {
-            let mut yk = y;
-            yk[4] += 1e-3 * ((k % 50) as f64 - 25.0) * 1e-2;
-            inst.call(Call::SetReal, |i| i.set_real(&ins, &yk));
-            assert_eq!(inst.call(Call::DoStep, |i| i.do_step(k as f64 * 0.01, 0.01)), 0);
+        // First half: the measurements at one point (small W_c ripple); second half: a W_c jump of
+        // +0.02 kg/s, so that the diagnosis runs a fault episode (residuals, CUSUM, parametric
+        // tests, active test) for the rest of the run.
+        let mut per = [0.0; 2];
+        let mut allocs = 0;
+        for (half, dw) in [(0, 0.0), (1, 0.02)] {
+            let a0 = allocations();
+            let t0 = Instant::now();
+            for k in half * n / 2..(half + 1) * n / 2 {
+                let mut yk = y;
+                yk[4] += dw + 1e-3 * ((k % 50) as f64 - 25.0) * 1e-2;
+                inst.call(Call::SetReal, |i| i.set_real(&ins, &yk));
+                assert_eq!(inst.call(Call::DoStep, |i| i.do_step(k as f64 * 0.01, 0.01)), 0);
+            }
+            per[half] = t0.elapsed().as_secs_f64() / (n / 2) as f64;
+            allocs += allocations() - a0;
         }
-        let per = t0.elapsed().as_secs_f64() / n as f64;
-        let allocs = allocations() - a0;
+        let mut code = [0];
+        assert_eq!(inst.call(Call::GetInteger, |i| i.get_integer(&[vr("diagnosis_code")], &mut code)), 0);
         println!(
-            "algorithm {alg}: setReal(7) + doStep(10 ms, one sample) {:6.0} ns, {allocs} heap allocations in {n} steps",
-            per * 1e9
+            "algorithm {alg}: setReal(7) + doStep(10 ms, one sample) {:6.0} ns, during a fault episode {:6.0} ns (diagnosis_code {} at the end), {allocs} heap allocations in {n} steps",
+            per[0] * 1e9,
+            per[1] * 1e9,
+            code[0]
         );
     }
 }
