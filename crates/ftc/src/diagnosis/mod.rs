@@ -516,6 +516,7 @@ impl Diagnoser {
 
     fn end_episode(&mut self) {
         self.active = false;
+        self.probe.new_episode();
         self.path = [Class::NONE; 2];
         self.last = Class::NONE;
         self.seen = [false; N_RES];

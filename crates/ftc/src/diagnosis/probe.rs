@@ -12,7 +12,7 @@
 //! position and slew-rate limits and never applies it to a held (stuck) actuator.
 //!
 //! Defaults, by measurement (docs/diagnosis.md#active-test): the EGR path only, 3 % for 1 s
-//! each way, and only while UNKNOWN. A VGT doublet large enough to show a stuck VGT (≈ 5 %) drove
+//! each way, only while UNKNOWN, at most two doublets per episode. A VGT doublet large enough to show a stuck VGT (≈ 5 %) drove
 //! the x_egr error to 0.16 under PI in fault-free runs, so the VGT is not probed.
 
 use serde::{Deserialize, Serialize};
@@ -29,12 +29,16 @@ pub struct ProbeTuning {
     /// A path whose acting position has stayed within ±`amp` this long is probed [s]
     /// (∞: only when UNKNOWN).
     pub still: [f64; 2],
+    /// Most doublets per path and episode (the command settles afterwards even if the path
+    /// stays UNKNOWN at a constant operating point).
+    pub max_tests: u32,
 }
 
 impl ProbeTuning {
     /// The defaults (measured: docs/diagnosis.md#active-test): EGR 3 %, no VGT test, 1 s
     /// halves, 1 s pause, no test of a resting actuator.
-    pub const DEFAULT: ProbeTuning = ProbeTuning { amp: [3.0, 0.0], half: 1.0, pause: 1.0, still: [f64::INFINITY; 2] };
+    pub const DEFAULT: ProbeTuning =
+        ProbeTuning { amp: [3.0, 0.0], half: 1.0, pause: 1.0, still: [f64::INFINITY; 2], max_tests: 2 };
 }
 
 /// State of the active test.
@@ -48,6 +52,8 @@ pub struct Probe {
     phase: [f64; 2],
     /// Offset to add to the next commands [%].
     offset: [f64; 2],
+    /// Doublets started in this episode.
+    tests: [u32; 2],
     /// Offset the controller applied to its last commands, after its range and slew-rate
     /// limits [%].
     applied: [f64; 2],
@@ -56,7 +62,7 @@ pub struct Probe {
 impl Probe {
     /// An idle probe with the actuators at `pos`.
     pub fn new(pos: [f64; 2]) -> Self {
-        Probe { anchor: pos, still: [0.0; 2], phase: [-1.0; 2], offset: [0.0; 2], applied: [0.0; 2] }
+        Probe { anchor: pos, still: [0.0; 2], phase: [-1.0; 2], offset: [0.0; 2], tests: [0; 2], applied: [0.0; 2] }
     }
 
     /// The offsets the controller applied to its last commands [%].
@@ -86,12 +92,18 @@ impl Probe {
                 && self.offset[k].is_finite()
                 && self.offset[k].abs() <= t.amp[k]
                 && self.applied[k].is_finite()
-                && self.applied[k].abs() <= 100.0;
+                && self.applied[k].abs() <= 100.0
+                && self.tests[k] <= t.max_tests;
             if !ok {
                 return Err("the diagnosis active-test state is inconsistent".to_string());
             }
         }
         Ok(())
+    }
+
+    /// A new episode: the doublet count starts again.
+    pub fn new_episode(&mut self) {
+        self.tests = [0; 2];
     }
 
     /// Stops every test (start-up, end of an episode).
@@ -115,8 +127,9 @@ impl Probe {
                 self.offset[k] = 0.0;
                 continue;
             }
-            if self.phase[k] < 0.0 && (unknown[k] || self.still[k] >= t.still[k]) {
+            if self.phase[k] < 0.0 && self.tests[k] < t.max_tests && (unknown[k] || self.still[k] >= t.still[k]) {
                 self.phase[k] = 0.0;
+                self.tests[k] += 1;
             }
             if self.phase[k] >= 0.0 {
                 let ph = self.phase[k];
@@ -148,7 +161,7 @@ mod tests {
     fn doublet_when_still_or_unknown_and_never_when_not_allowed() {
         let h = 0.01;
         // The mechanism, with a still trigger on the VGT.
-        let t = ProbeTuning { amp: [3.0, 5.0], half: 0.5, pause: 0.5, still: [f64::INFINITY, 2.0] };
+        let t = ProbeTuning { amp: [3.0, 5.0], half: 0.5, pause: 0.5, still: [f64::INFINITY, 2.0], max_tests: 10 };
         let mut p = Probe::new([30.0, 40.0]);
         let mut offs = vec![];
         for _ in 0..400 {
@@ -181,6 +194,18 @@ mod tests {
             seen[1] |= o[1] != 0.0;
         }
         assert_eq!(seen, [true, false]);
+        // At most two doublets of 3 s per episode: 2 s of +A in 500 samples of UNKNOWN.
+        let mut q = Probe::new([30.0, 40.0]);
+        let plus = (0..2000)
+            .filter(|_| {
+                q.update(&d, [30.0, 40.0], [true, true], [true, true], h);
+                q.offset()[0] > 0.0
+            })
+            .count();
+        assert_eq!(plus, 200);
+        q.new_episode();
+        q.update(&d, [30.0, 40.0], [true, true], [true, true], h);
+        assert_eq!(q.offset()[0], 3.0);
         q.set_applied([f64::NAN, 1e9]);
         assert_eq!(q.applied(), [0.0, 100.0]);
     }
