@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{55796fc1-821c-fcb1-50e0-368bf34753e1}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{f3c8a201-d076-6fe1-4bde-aa48d0cf2041}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DieselAirPath" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -452,59 +452,59 @@
     <ScalarVariable name="c_fricVec[3]" valueReference="383" description="Friction mean effective pressure polynomial in n_e/1000 (highest power first), [c_fric1, c_fric2, c_fric3] [bar] — element 3" causality="parameter" variability="fixed">
       <Real unit="bar" min="0.059818912597212025" max="5.981891259721203" start="0.5981891259721203"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_egr_flow" valueReference="400" description="EGR flow fault: from fault_egr_flow_time the EGR valve flow is (1 + value) times nominal (+0.1 = 10 % over-flow; thesis §6.4 fault class)" causality="parameter" variability="tunable">
+    <ScalarVariable name="fault_egr_flow" valueReference="400" description="EGR flow fault Δ: from fault_egr_flow_time the EGR valve flow is (1 + Δ) times nominal (+0.1 = 10 % over-flow; thesis §6.4 fault class) [-]" causality="parameter" variability="tunable">
       <Real min="-1" max="10" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_egr_flow_time" valueReference="401" description="Onset time of fault_egr_flow" causality="parameter" variability="tunable">
-      <Real unit="s" start="0"/>
+    <ScalarVariable name="fault_egr_flow_time" valueReference="401" description="Onset time of fault_egr_flow [s]" causality="parameter" variability="tunable">
+      <Real unit="s" min="-1.7976931348623157e308" max="1.7976931348623157e308" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_vgt_flow" valueReference="402" description="VGT flow fault: from fault_vgt_flow_time the turbine flow W_t is (1 + value) times nominal" causality="parameter" variability="tunable">
+    <ScalarVariable name="fault_vgt_flow" valueReference="402" description="VGT flow fault Δ: from fault_vgt_flow_time the turbine flow W_t is (1 + Δ) times nominal (also in the turbine power) [-]" causality="parameter" variability="tunable">
       <Real min="-1" max="10" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_vgt_flow_time" valueReference="403" description="Onset time of fault_vgt_flow" causality="parameter" variability="tunable">
-      <Real unit="s" start="0"/>
+    <ScalarVariable name="fault_vgt_flow_time" valueReference="403" description="Onset time of fault_vgt_flow [s]" causality="parameter" variability="tunable">
+      <Real unit="s" min="-1.7976931348623157e308" max="1.7976931348623157e308" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_egr_leak" valueReference="404" description="Additive EGR leakage flow, flows even with the valve closed (thesis: 0.065 and 0.07 kg/s)" causality="parameter" variability="tunable">
+    <ScalarVariable name="fault_egr_leak" valueReference="404" description="Additive EGR leak flow from the exhaust to the intake manifold, also with the valve closed: W_egr = (1 + fault_egr_flow) W_egr,valve + leak (thesis: 0.065 and 0.07 kg/s) [kg/s]" causality="parameter" variability="tunable">
       <Real unit="kg/s" displayUnit="g/s" min="0" max="1" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_egr_leak_time" valueReference="405" description="Onset time of fault_egr_leak" causality="parameter" variability="tunable">
-      <Real unit="s" start="0"/>
+    <ScalarVariable name="fault_egr_leak_time" valueReference="405" description="Onset time of fault_egr_leak [s]" causality="parameter" variability="tunable">
+      <Real unit="s" min="-1.7976931348623157e308" max="1.7976931348623157e308" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_egr_stuck_time" valueReference="406" description="EGR valve jams from this time: its position stays where it was (default: the largest double, never reached, since the time axis is bounded by the resolution check)" causality="parameter" variability="tunable">
-      <Real unit="s" start="1.7976931348623157e308"/>
+    <ScalarVariable name="fault_egr_stuck_time" valueReference="406" description="EGR valve jams from this time: its lag states freeze (without actuator dynamics the saturated command at onset is held); default the largest double, never reached [s]" causality="parameter" variability="tunable">
+      <Real unit="s" min="-1.7976931348623157e308" max="1.7976931348623157e308" start="1.7976931348623157e308"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_vgt_stuck_time" valueReference="407" description="VGT jams from this time: its position stays where it was (default: the largest double, never reached)" causality="parameter" variability="tunable">
-      <Real unit="s" start="1.7976931348623157e308"/>
+    <ScalarVariable name="fault_vgt_stuck_time" valueReference="407" description="VGT jams from this time, as fault_egr_stuck_time; default the largest double, never reached [s]" causality="parameter" variability="tunable">
+      <Real unit="s" min="-1.7976931348623157e308" max="1.7976931348623157e308" start="1.7976931348623157e308"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_egr_offset" valueReference="408" description="Additive offset on the effective EGR position" causality="parameter" variability="tunable">
+    <ScalarVariable name="fault_egr_offset" valueReference="408" description="Additive offset on the effective EGR position (before f_egr) [%]" causality="parameter" variability="tunable">
       <Real unit="%" min="-100" max="100" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_egr_offset_time" valueReference="409" description="Onset time of fault_egr_offset" causality="parameter" variability="tunable">
-      <Real unit="s" start="0"/>
+    <ScalarVariable name="fault_egr_offset_time" valueReference="409" description="Onset time of fault_egr_offset [s]" causality="parameter" variability="tunable">
+      <Real unit="s" min="-1.7976931348623157e308" max="1.7976931348623157e308" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_vgt_offset" valueReference="410" description="Additive offset on the effective VGT position" causality="parameter" variability="tunable">
+    <ScalarVariable name="fault_vgt_offset" valueReference="410" description="Additive offset on the effective VGT position (before f_vgt) [%]" causality="parameter" variability="tunable">
       <Real unit="%" min="-100" max="100" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_vgt_offset_time" valueReference="411" description="Onset time of fault_vgt_offset" causality="parameter" variability="tunable">
-      <Real unit="s" start="0"/>
+    <ScalarVariable name="fault_vgt_offset_time" valueReference="411" description="Onset time of fault_vgt_offset [s]" causality="parameter" variability="tunable">
+      <Real unit="s" min="-1.7976931348623157e308" max="1.7976931348623157e308" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_p_im_bias" valueReference="412" description="Additive bias of the p_im sensor (output p_im; p_im_true is unaffected)" causality="parameter" variability="tunable">
+    <ScalarVariable name="fault_p_im_bias" valueReference="412" description="Additive bias of the p_im sensor (output p_im; p_im_true and the dynamics are unaffected) [Pa]" causality="parameter" variability="tunable">
       <Real unit="Pa" displayUnit="bar" min="-1000000" max="1000000" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_p_im_bias_time" valueReference="413" description="Onset time of fault_p_im_bias" causality="parameter" variability="tunable">
-      <Real unit="s" start="0"/>
+    <ScalarVariable name="fault_p_im_bias_time" valueReference="413" description="Onset time of fault_p_im_bias [s]" causality="parameter" variability="tunable">
+      <Real unit="s" min="-1.7976931348623157e308" max="1.7976931348623157e308" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_p_em_bias" valueReference="414" description="Additive bias of the p_em sensor" causality="parameter" variability="tunable">
+    <ScalarVariable name="fault_p_em_bias" valueReference="414" description="Additive bias of the p_em sensor [Pa]" causality="parameter" variability="tunable">
       <Real unit="Pa" displayUnit="bar" min="-1000000" max="1000000" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_p_em_bias_time" valueReference="415" description="Onset time of fault_p_em_bias" causality="parameter" variability="tunable">
-      <Real unit="s" start="0"/>
+    <ScalarVariable name="fault_p_em_bias_time" valueReference="415" description="Onset time of fault_p_em_bias [s]" causality="parameter" variability="tunable">
+      <Real unit="s" min="-1.7976931348623157e308" max="1.7976931348623157e308" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_W_c_bias" valueReference="416" description="Additive bias of the W_c sensor" causality="parameter" variability="tunable">
+    <ScalarVariable name="fault_W_c_bias" valueReference="416" description="Additive bias of the W_c sensor [kg/s]" causality="parameter" variability="tunable">
       <Real unit="kg/s" displayUnit="g/s" min="-1" max="1" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="fault_W_c_bias_time" valueReference="417" description="Onset time of fault_W_c_bias" causality="parameter" variability="tunable">
-      <Real unit="s" start="0"/>
+    <ScalarVariable name="fault_W_c_bias_time" valueReference="417" description="Onset time of fault_W_c_bias [s]" causality="parameter" variability="tunable">
+      <Real unit="s" min="-1.7976931348623157e308" max="1.7976931348623157e308" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="h_max" valueReference="500" description="Internal fixed RK4 step (docs/plant-model.md#integration); sub-steps are also cut at dead-time switching instants and fault onsets. Allowed (0, 5 ms]; above 2 ms a warning" causality="parameter" variability="fixed">
       <Real unit="s" min="1e-6" max="0.005" start="0.001"/>

@@ -412,13 +412,15 @@ macro_rules! enumeration {
 /// * `real VR "name" [path] (unit, (min, max)) "suffix"`: a fixed Real parameter at value
 ///   reference VR (one row per vector element, `path` the element, the row's description the
 ///   field's plus `suffix`);
+/// * `tunable VR "name" [path] (unit, (min, max)) "suffix"`: the same as a tunable Real
+///   parameter (settable while stepping, e.g. a fault to inject);
 /// * `flag VR "name" [path] () ""`: a fixed Boolean parameter;
 /// * `enumeration VR "name" [path] (CODE_VR "name_code") ""`: a fixed Enumeration parameter
 ///   (the field's type declared with [`enumeration!`](crate::enumeration)) and its Integer
 ///   mirror at CODE_VR.
 ///
 /// Generated: the struct (with the given attributes, e.g. serde derives: the JSON keys are the
-/// field names), `Default` (the declared defaults), `Params::RANGES` (every Real row's name,
+/// field names), `Default` (the declared defaults), `Params::RANGES` (every Real and tunable row's name,
 /// range and getter, in declaration order) and the const fn `Params::variables::<M>()` (the
 /// `Params::ROWS` rows for a model `M: Parameterised<Params>`).
 ///
@@ -443,6 +445,22 @@ macro_rules! enumeration {
 /// assert_eq!(Gains::RANGES[2].name, "v[2]");
 /// let rows = Gains::variables::<M>();
 /// assert_eq!(rows[1].description, "Weights, first");
+/// assert_eq!(rows[0].variability, fmi2::Variability::Fixed);
+///
+/// fmi2::parameters! {
+///     /// Tunable offsets.
+///     #[derive(Clone, Debug, PartialEq)]
+///     pub struct Offsets {
+///         o: f64 = 0.0, "Offset" => tunable 400 "o" [o] (None, (-1.0, 1.0)) "";
+///     }
+/// }
+/// struct N(Offsets);
+/// impl Parameterised<Offsets> for N {
+///     fn parameters(&self) -> &Offsets { &self.0 }
+///     fn update_parameters(&mut self, f: &mut dyn FnMut(&mut Offsets)) -> SetResult { f(&mut self.0); Ok(None) }
+/// }
+/// assert_eq!(Offsets::RANGES[0].max, 1.0);
+/// assert_eq!(Offsets::variables::<N>()[0].variability, fmi2::Variability::Tunable);
 /// ```
 #[macro_export]
 macro_rules! parameters {
@@ -500,20 +518,32 @@ macro_rules! parameters {
     (@rows enumeration) => { 2 };
     (@rows $other:ident) => { 1 };
     (@count real) => { 1 };
+    (@count tunable) => { 1 };
     (@count $other:ident) => { 0 };
 
     (@range $P:ident, $a:ident, $i:ident, real, $vname:literal, [$($path:tt)+], ($unit:expr, $range:expr)) => {
         $a[$i] = $crate::Range { name: $vname, min: $range.0, max: $range.1, get: |p: &$P| p.$($path)+ };
         $i += 1;
     };
+    (@range $P:ident, $a:ident, $i:ident, tunable, $vname:literal, [$($path:tt)+], ($unit:expr, $range:expr)) => {
+        $crate::parameters!(@range $P, $a, $i, real, $vname, [$($path)+], ($unit, $range));
+    };
     (@range $P:ident, $a:ident, $i:ident, $other:ident, $vname:literal, [$($path:tt)+], ($($arg:tt)*)) => {};
 
     (@row $M:ident, $P:ident, $rows:ident, $i:ident, real, $ty:ty, $vr:literal, $vname:literal, [$($path:tt)+],
         ($unit:expr, $range:expr), $desc:expr) => {
+        $crate::parameters!(@real $M, $P, $rows, $i, Fixed, $vr, $vname, [$($path)+], ($unit, $range), $desc);
+    };
+    (@row $M:ident, $P:ident, $rows:ident, $i:ident, tunable, $ty:ty, $vr:literal, $vname:literal, [$($path:tt)+],
+        ($unit:expr, $range:expr), $desc:expr) => {
+        $crate::parameters!(@real $M, $P, $rows, $i, Tunable, $vr, $vname, [$($path)+], ($unit, $range), $desc);
+    };
+    (@real $M:ident, $P:ident, $rows:ident, $i:ident, $var:ident, $vr:literal, $vname:literal, [$($path:tt)+],
+        ($unit:expr, $range:expr), $desc:expr) => {
         $rows[$i] = $crate::Var::parameter(
             $vr,
             $vname,
-            $crate::Variability::Fixed,
+            $crate::Variability::$var,
             $unit,
             Some($range),
             |m: &$M| <$M as $crate::Parameterised<$P>>::parameters(m).$($path)+,

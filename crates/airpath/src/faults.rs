@@ -13,75 +13,56 @@ use serde::{Deserialize, Serialize};
 /// which a simulation starting at t0 >= 1e9 reached at once.)
 pub const NEVER: f64 = f64::MAX;
 
-/// Fault parameters. Each magnitude is gated by its `*_time` onset [s]. Exposed by the FMU as
-/// parameters `fault_<field>`.
-#[allow(non_snake_case)]
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Faults {
-    /// EGR flow gain fault Δ [-]: from `egr_flow_time` on, the valve flow is (1 + Δ)·W_egr.
-    pub egr_flow: f64,
-    /// Onset of `egr_flow` [s].
-    pub egr_flow_time: f64,
-    /// VGT flow gain fault Δ [-]: from `vgt_flow_time` on, W_t is (1 + Δ)·W_t (also in P_tm).
-    pub vgt_flow: f64,
-    /// Onset of `vgt_flow` [s].
-    pub vgt_flow_time: f64,
-    /// Additive EGR leak flow [kg/s], exhaust to intake manifold, also with the valve closed:
-    /// W_egr = (1 + egr_flow)·W_egr,valve + egr_leak.
-    pub egr_leak: f64,
-    /// Onset of `egr_leak` [s].
-    pub egr_leak_time: f64,
-    /// EGR actuator stuck from this time [s] (default [`NEVER`]): the lag states freeze; without
-    /// actuator dynamics the saturated command captured at onset is held.
-    pub egr_stuck_time: f64,
-    /// VGT actuator stuck from this time [s] (default [`NEVER`]), as `egr_stuck_time`.
-    pub vgt_stuck_time: f64,
-    /// Additive offset on the effective EGR position ũ_egr [%] (before f_egr).
-    pub egr_offset: f64,
-    /// Onset of `egr_offset` [s].
-    pub egr_offset_time: f64,
-    /// Additive offset on the effective VGT position ũ_vgt [%] (before f_vgt).
-    pub vgt_offset: f64,
-    /// Onset of `vgt_offset` [s].
-    pub vgt_offset_time: f64,
-    /// Additive bias on the measured p_im [Pa] (outputs only, not the dynamics).
-    pub p_im_bias: f64,
-    /// Onset of `p_im_bias` [s].
-    pub p_im_bias_time: f64,
-    /// Additive bias on the measured p_em [Pa].
-    pub p_em_bias: f64,
-    /// Onset of `p_em_bias` [s].
-    pub p_em_bias_time: f64,
-    /// Additive bias on the measured W_c [kg/s].
-    pub W_c_bias: f64,
-    /// Onset of `W_c_bias` [s].
-    pub W_c_bias_time: f64,
-}
+/// Declared range of every onset time [s]: any finite time. An onset before the start acts from
+/// the start; [`NEVER`], the largest finite double and the upper bound, is never reached (the
+/// FMU refuses times at which its time axis no longer resolves the internal step), so that "no
+/// fault" stays a settable value inside the declared range.
+pub const ONSET_RANGE: (f64, f64) = (-f64::MAX, NEVER);
 
-impl Default for Faults {
-    /// No fault: all magnitudes 0, onset times 0, stuck times [`NEVER`].
-    fn default() -> Self {
-        Faults {
-            egr_flow: 0.0,
-            egr_flow_time: 0.0,
-            vgt_flow: 0.0,
-            vgt_flow_time: 0.0,
-            egr_leak: 0.0,
-            egr_leak_time: 0.0,
-            egr_stuck_time: NEVER,
-            vgt_stuck_time: NEVER,
-            egr_offset: 0.0,
-            egr_offset_time: 0.0,
-            vgt_offset: 0.0,
-            vgt_offset_time: 0.0,
-            p_im_bias: 0.0,
-            p_im_bias_time: 0.0,
-            p_em_bias: 0.0,
-            p_em_bias_time: 0.0,
-            W_c_bias: 0.0,
-            W_c_bias_time: 0.0,
-        }
+fmi2::parameters! {
+    /// Fault parameters, declared once: field, default ("no fault": magnitudes 0, onset times 0,
+    /// stuck times [`NEVER`]), description and the tunable FMU parameter `fault_<field>` with its
+    /// declared range (value references 400–417). Each magnitude is gated by its `*_time` onset.
+    #[allow(non_snake_case)]
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(default, deny_unknown_fields)]
+    pub struct Faults {
+        egr_flow: f64 = 0.0, "EGR flow fault Δ: from fault_egr_flow_time the EGR valve flow is (1 + Δ) times nominal (+0.1 = 10 % over-flow; thesis §6.4 fault class) [-]" =>
+            tunable 400 "fault_egr_flow" [egr_flow] (None, (-1.0, 10.0)) "";
+        egr_flow_time: f64 = 0.0, "Onset time of fault_egr_flow [s]" =>
+            tunable 401 "fault_egr_flow_time" [egr_flow_time] (Some("s"), ONSET_RANGE) "";
+        vgt_flow: f64 = 0.0, "VGT flow fault Δ: from fault_vgt_flow_time the turbine flow W_t is (1 + Δ) times nominal (also in the turbine power) [-]" =>
+            tunable 402 "fault_vgt_flow" [vgt_flow] (None, (-1.0, 10.0)) "";
+        vgt_flow_time: f64 = 0.0, "Onset time of fault_vgt_flow [s]" =>
+            tunable 403 "fault_vgt_flow_time" [vgt_flow_time] (Some("s"), ONSET_RANGE) "";
+        egr_leak: f64 = 0.0, "Additive EGR leak flow from the exhaust to the intake manifold, also with the valve closed: W_egr = (1 + fault_egr_flow) W_egr,valve + leak (thesis: 0.065 and 0.07 kg/s) [kg/s]" =>
+            tunable 404 "fault_egr_leak" [egr_leak] (Some("kg/s"), (0.0, 1.0)) "";
+        egr_leak_time: f64 = 0.0, "Onset time of fault_egr_leak [s]" =>
+            tunable 405 "fault_egr_leak_time" [egr_leak_time] (Some("s"), ONSET_RANGE) "";
+        egr_stuck_time: f64 = NEVER, "EGR valve jams from this time: its lag states freeze (without actuator dynamics the saturated command at onset is held); default the largest double, never reached [s]" =>
+            tunable 406 "fault_egr_stuck_time" [egr_stuck_time] (Some("s"), ONSET_RANGE) "";
+        vgt_stuck_time: f64 = NEVER, "VGT jams from this time, as fault_egr_stuck_time; default the largest double, never reached [s]" =>
+            tunable 407 "fault_vgt_stuck_time" [vgt_stuck_time] (Some("s"), ONSET_RANGE) "";
+        egr_offset: f64 = 0.0, "Additive offset on the effective EGR position (before f_egr) [%]" =>
+            tunable 408 "fault_egr_offset" [egr_offset] (Some("%"), (-100.0, 100.0)) "";
+        egr_offset_time: f64 = 0.0, "Onset time of fault_egr_offset [s]" =>
+            tunable 409 "fault_egr_offset_time" [egr_offset_time] (Some("s"), ONSET_RANGE) "";
+        vgt_offset: f64 = 0.0, "Additive offset on the effective VGT position (before f_vgt) [%]" =>
+            tunable 410 "fault_vgt_offset" [vgt_offset] (Some("%"), (-100.0, 100.0)) "";
+        vgt_offset_time: f64 = 0.0, "Onset time of fault_vgt_offset [s]" =>
+            tunable 411 "fault_vgt_offset_time" [vgt_offset_time] (Some("s"), ONSET_RANGE) "";
+        p_im_bias: f64 = 0.0, "Additive bias of the p_im sensor (output p_im; p_im_true and the dynamics are unaffected) [Pa]" =>
+            tunable 412 "fault_p_im_bias" [p_im_bias] (Some("Pa"), (-1.0e6, 1.0e6)) "";
+        p_im_bias_time: f64 = 0.0, "Onset time of fault_p_im_bias [s]" =>
+            tunable 413 "fault_p_im_bias_time" [p_im_bias_time] (Some("s"), ONSET_RANGE) "";
+        p_em_bias: f64 = 0.0, "Additive bias of the p_em sensor [Pa]" =>
+            tunable 414 "fault_p_em_bias" [p_em_bias] (Some("Pa"), (-1.0e6, 1.0e6)) "";
+        p_em_bias_time: f64 = 0.0, "Onset time of fault_p_em_bias [s]" =>
+            tunable 415 "fault_p_em_bias_time" [p_em_bias_time] (Some("s"), ONSET_RANGE) "";
+        W_c_bias: f64 = 0.0, "Additive bias of the W_c sensor [kg/s]" =>
+            tunable 416 "fault_W_c_bias" [W_c_bias] (Some("kg/s"), (-1.0, 1.0)) "";
+        W_c_bias_time: f64 = 0.0, "Onset time of fault_W_c_bias [s]" =>
+            tunable 417 "fault_W_c_bias_time" [W_c_bias_time] (Some("s"), ONSET_RANGE) "";
     }
 }
 
@@ -151,32 +132,14 @@ fn gate(t: f64, onset: f64, value: f64, off: f64) -> f64 {
 
 impl Faults {
     /// Checks the fault parameters: all finite, 1 + egr_flow >= 0, 1 + vgt_flow >= 0,
-    /// egr_leak >= 0. Onset times may be any finite value. Error text names the FMU parameter
-    /// (`fault_<field>`).
+    /// egr_leak >= 0, and every value inside its declared range ([`Faults::RANGES`]; onset times:
+    /// [`ONSET_RANGE`], any finite time), so that deserialized FMU states and the Rust API are
+    /// held to the bounds the FMU declares. Error text names the FMU parameter (`fault_<field>`).
     pub fn validate(&self) -> Result<(), String> {
-        let all: [(&str, f64); 18] = [
-            ("egr_flow", self.egr_flow),
-            ("egr_flow_time", self.egr_flow_time),
-            ("vgt_flow", self.vgt_flow),
-            ("vgt_flow_time", self.vgt_flow_time),
-            ("egr_leak", self.egr_leak),
-            ("egr_leak_time", self.egr_leak_time),
-            ("egr_stuck_time", self.egr_stuck_time),
-            ("vgt_stuck_time", self.vgt_stuck_time),
-            ("egr_offset", self.egr_offset),
-            ("egr_offset_time", self.egr_offset_time),
-            ("vgt_offset", self.vgt_offset),
-            ("vgt_offset_time", self.vgt_offset_time),
-            ("p_im_bias", self.p_im_bias),
-            ("p_im_bias_time", self.p_im_bias_time),
-            ("p_em_bias", self.p_em_bias),
-            ("p_em_bias_time", self.p_em_bias_time),
-            ("W_c_bias", self.W_c_bias),
-            ("W_c_bias_time", self.W_c_bias_time),
-        ];
-        for (name, v) in all {
+        for r in Faults::RANGES.iter() {
+            let v = (r.get)(self);
             if !v.is_finite() {
-                return Err(format!("fault_{name} must be finite, got {v}"));
+                return Err(format!("{} must be finite, got {v}", r.name));
             }
         }
         if 1.0 + self.egr_flow < 0.0 {
@@ -187,6 +150,12 @@ impl Faults {
         }
         if self.egr_leak < 0.0 {
             return Err(format!("fault_egr_leak must be >= 0 kg/s, got {}", self.egr_leak));
+        }
+        for r in Faults::RANGES.iter() {
+            let v = (r.get)(self);
+            if !(r.min..=r.max).contains(&v) {
+                return Err(format!("{} must be in its declared range [{}, {}], got {v}", r.name, r.min, r.max));
+            }
         }
         Ok(())
     }
@@ -306,6 +275,33 @@ mod tests {
         assert!(e.starts_with("fault_W_c_bias_time"), "{e}");
         // Flow factor exactly 0 (valve blocked) is allowed.
         Faults { egr_flow: -1.0, vgt_flow: -1.0, ..Faults::default() }.validate().unwrap();
+        // Beyond the declared upper bounds (the FMU refuses them when set; a restored state or
+        // the Rust API is held to the same bounds).
+        let e = Faults { egr_flow: 10.5, ..Faults::default() }.validate().unwrap_err();
+        assert_eq!(e, "fault_egr_flow must be in its declared range [-1, 10], got 10.5");
+        let e = Faults { egr_leak: 2.0, ..Faults::default() }.validate().unwrap_err();
+        assert!(e.starts_with("fault_egr_leak must be in its declared range"), "{e}");
+        // Onset times: any finite time, "never" included.
+        Faults { egr_flow_time: -f64::MAX, vgt_flow_time: NEVER, ..Faults::default() }.validate().unwrap();
+    }
+
+    /// Every field is declared once with its FMU row: 18 tunable rows 400–417 named
+    /// `fault_<field>`, every onset time with the declared range [`ONSET_RANGE`].
+    #[test]
+    fn every_fault_is_declared_with_a_range() {
+        assert_eq!(Faults::RANGES.len(), 18);
+        let json = serde_json::to_value(Faults::default()).unwrap();
+        let fields = json.as_object().unwrap();
+        assert_eq!(fields.len(), 18);
+        for r in Faults::RANGES.iter() {
+            let field = r.name.strip_prefix("fault_").unwrap();
+            assert!(fields.contains_key(field), "{}", r.name);
+            assert_eq!((r.get)(&Faults::default()), fields[field].as_f64().unwrap(), "{}", r.name);
+            if field.ends_with("_time") {
+                assert_eq!((r.min, r.max), ONSET_RANGE, "{}", r.name);
+            }
+            assert!(r.min < r.max, "{}", r.name);
+        }
     }
 
     #[test]

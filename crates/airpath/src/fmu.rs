@@ -17,6 +17,7 @@ use fmi2::{
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{INPUT_LIMITS, INPUT_NAMES, Signals};
+use crate::faults::Faults;
 use crate::params::Params;
 use crate::plant::{Measured, Plant};
 use crate::solver::{REL_TOL_RANGE, SolverKind};
@@ -125,26 +126,6 @@ impl DieselAirPath {
         }
         Ok(res)
     }
-}
-
-/// A tunable fault parameter; its lower bound (flow factor 1 + Δ >= 0, leak >= 0) is declared
-/// in the table, so the plumbing checks it and modelDescription.xml shows it.
-macro_rules! fault {
-    ($vr:expr, $name:expr, $f:ident, $unit:expr, $range:expr, $desc:expr) => {
-        Var::parameter(
-            $vr,
-            $name,
-            Variability::Tunable,
-            $unit,
-            $range,
-            |m: &DieselAirPath| m.plant.faults.$f,
-            |m: &mut DieselAirPath, v| {
-                m.plant.faults.$f = v;
-                Ok(None)
-            },
-            $desc,
-        )
-    };
 }
 
 /// A fixed Boolean option of the plant.
@@ -328,82 +309,8 @@ const SIGNALS: &[Var<DieselAirPath>] = &[
     ),
 ];
 
-/// Fault parameters and options (value references 4xx, 500–504).
-const FAULTS_AND_OPTIONS: &[Var<DieselAirPath>] = &[
-    fault!(
-        400,
-        "fault_egr_flow",
-        egr_flow,
-        None,
-        Some((-1.0, 10.0)),
-        "EGR flow fault: from fault_egr_flow_time the EGR valve flow is (1 + value) times nominal (+0.1 = 10 % over-flow; thesis §6.4 fault class)"
-    ),
-    fault!(401, "fault_egr_flow_time", egr_flow_time, Some("s"), None, "Onset time of fault_egr_flow"),
-    fault!(
-        402,
-        "fault_vgt_flow",
-        vgt_flow,
-        None,
-        Some((-1.0, 10.0)),
-        "VGT flow fault: from fault_vgt_flow_time the turbine flow W_t is (1 + value) times nominal"
-    ),
-    fault!(403, "fault_vgt_flow_time", vgt_flow_time, Some("s"), None, "Onset time of fault_vgt_flow"),
-    fault!(
-        404,
-        "fault_egr_leak",
-        egr_leak,
-        Some("kg/s"),
-        Some((0.0, 1.0)),
-        "Additive EGR leakage flow, flows even with the valve closed (thesis: 0.065 and 0.07 kg/s)"
-    ),
-    fault!(405, "fault_egr_leak_time", egr_leak_time, Some("s"), None, "Onset time of fault_egr_leak"),
-    fault!(
-        406,
-        "fault_egr_stuck_time",
-        egr_stuck_time,
-        Some("s"),
-        None,
-        "EGR valve jams from this time: its position stays where it was (default: the largest double, never reached, since the time axis is bounded by the resolution check)"
-    ),
-    fault!(
-        407,
-        "fault_vgt_stuck_time",
-        vgt_stuck_time,
-        Some("s"),
-        None,
-        "VGT jams from this time: its position stays where it was (default: the largest double, never reached)"
-    ),
-    fault!(
-        408,
-        "fault_egr_offset",
-        egr_offset,
-        Some("%"),
-        Some((-100.0, 100.0)),
-        "Additive offset on the effective EGR position"
-    ),
-    fault!(409, "fault_egr_offset_time", egr_offset_time, Some("s"), None, "Onset time of fault_egr_offset"),
-    fault!(
-        410,
-        "fault_vgt_offset",
-        vgt_offset,
-        Some("%"),
-        Some((-100.0, 100.0)),
-        "Additive offset on the effective VGT position"
-    ),
-    fault!(411, "fault_vgt_offset_time", vgt_offset_time, Some("s"), None, "Onset time of fault_vgt_offset"),
-    fault!(
-        412,
-        "fault_p_im_bias",
-        p_im_bias,
-        Some("Pa"),
-        Some((-1.0e6, 1.0e6)),
-        "Additive bias of the p_im sensor (output p_im; p_im_true is unaffected)"
-    ),
-    fault!(413, "fault_p_im_bias_time", p_im_bias_time, Some("s"), None, "Onset time of fault_p_im_bias"),
-    fault!(414, "fault_p_em_bias", p_em_bias, Some("Pa"), Some((-1.0e6, 1.0e6)), "Additive bias of the p_em sensor"),
-    fault!(415, "fault_p_em_bias_time", p_em_bias_time, Some("s"), None, "Onset time of fault_p_em_bias"),
-    fault!(416, "fault_W_c_bias", W_c_bias, Some("kg/s"), Some((-1.0, 1.0)), "Additive bias of the W_c sensor"),
-    fault!(417, "fault_W_c_bias_time", W_c_bias_time, Some("s"), None, "Onset time of fault_W_c_bias"),
+/// Options (value references 500–504).
+const FIXED_OPTIONS: &[Var<DieselAirPath>] = &[
     Var::parameter(
         500,
         "h_max",
@@ -501,10 +408,13 @@ const SOLVER: [Var<DieselAirPath>; 2] = fmi2::enumeration_rows::<DieselAirPath, 
 /// The model parameters, declared in [`crate::params`].
 const PARAMETERS: [Var<DieselAirPath>; Params::ROWS] = Params::variables::<DieselAirPath>();
 
-const PARTS: &[&[Var<DieselAirPath>]] = &[SIGNALS, &PARAMETERS, FAULTS_AND_OPTIONS, &SOLVER, OPTIONS, LOCALS];
+/// The fault parameters (value references 400–417, declared in [`crate::faults`]).
+const FAULTS: [Var<DieselAirPath>; Faults::ROWS] = Faults::variables::<DieselAirPath>();
+
+const PARTS: &[&[Var<DieselAirPath>]] = &[SIGNALS, &PARAMETERS, &FAULTS, FIXED_OPTIONS, &SOLVER, OPTIONS, LOCALS];
 
 /// The variable table of DieselAirPath.fmu: the signals, the model parameters (declared in
-/// [`crate::params`]), the faults and options, the solver Enumeration with its Integer mirror,
+/// [`crate::params`]), the faults ([`crate::faults`]) and options, the solver Enumeration with its Integer mirror,
 /// the locals; assembled at compile time.
 pub static VARIABLES: [Var<DieselAirPath>; fmi2::declare::table_len(PARTS)] = fmi2::declare::concat_table(PARTS);
 
@@ -523,6 +433,24 @@ impl Parameterised<Params> for DieselAirPath {
             return Err(e);
         }
         self.initialized = false;
+        Ok(None)
+    }
+}
+
+impl Parameterised<Faults> for DieselAirPath {
+    fn parameters(&self) -> &Faults {
+        &self.plant.faults
+    }
+
+    /// The fault set is validated after every change and the change is undone if it is
+    /// invalid. Faults are tunable: the plant stays initialized, the next step uses them.
+    fn update_parameters(&mut self, f: &mut dyn FnMut(&mut Faults)) -> SetResult {
+        let old = self.plant.faults.clone();
+        f(&mut self.plant.faults);
+        if let Err(e) = self.plant.faults.validate() {
+            self.plant.faults = old;
+            return Err(e);
+        }
         Ok(None)
     }
 }
