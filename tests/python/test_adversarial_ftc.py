@@ -53,7 +53,7 @@ def test_sample_period_at_its_bounds_samples(ctrl_fmu, ts):
 @pytest.mark.parametrize("h", [1e3, 1e6, 1e12])
 def test_a_communication_step_of_too_many_samples_is_refused(ctrl_fmu, h):
     out = run_case(ctrl_fmu, {"kind": "params", "params": {"sample_period": 1e-4}, "n": 1, "h": h})
-    assert out["refused"] and ("samples" in out["refused"] or "resolution" in out["refused"]), out
+    assert out["refused"] and ("samples" in out["refused"] or "too large" in out["refused"]), out
 
 
 # ---- absolute time of the sample clock -------------------------------------------------------
@@ -61,7 +61,8 @@ def test_a_communication_step_of_too_many_samples_is_refused(ctrl_fmu, h):
 @pytest.mark.parametrize("t0", [1e8, 1e14, 1e15, -1e12])
 def test_times_that_lose_the_sample_resolution_are_refused(ctrl_fmu, t0):
     out = run_case(ctrl_fmu, {"kind": "params", "t0": t0, "n": 5, "h": 0.01})
-    assert out["refused"] and "resolution" in out["refused"], out
+    # The plumbing's time-axis rule, with the sample clock's resolution the controller declares.
+    assert out["refused"] and "too large" in out["refused"], out
 
 
 @pytest.mark.parametrize("t0", [-1e5, 1e5, 1e6])

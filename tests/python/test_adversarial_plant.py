@@ -133,10 +133,8 @@ def test_large_start_times_are_refused_by_both_fmus(plant_fmu, ctrl_fmu, t0):
             g.slave.doStep(currentCommunicationPoint=t0, communicationStepSize=0.01)
         except FmiError:
             refused = True
-        # Refused by the plumbing's time-axis check ("too large") or, earlier, by the controller's
-        # own sample-clock check ("beyond the resolution"): either is a clear error.
-        assert refused and any(m[0] == "Error" and ("too large" in m[2] or "resolution" in m[2])
-                               for m in g.messages), g.messages
+        # Refused by the plumbing's time-axis check, with the resolution the controller declares.
+        assert refused and any(m[0] == "Error" and "too large" in m[2] for m in g.messages), g.messages
 
 
 def test_moderate_start_time_runs_and_nothing_is_stuck(plant_fmu):

@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use fmi2::ffi::{fmi2Error, fmi2Fatal, fmi2OK, fmi2Status};
 use fmi2::{Call, Causality, Fmi2Res, Instance, Kind, Logger};
-use ftc::fmu::{AirPathFTC, MAX_SAMPLES_PER_STEP, VARIABLES, time_limit};
+use ftc::fmu::{AirPathFTC, MAX_SAMPLES_PER_STEP, VARIABLES, time_resolution};
 use serde_json::Value;
 
 type Inst = Instance<AirPathFTC>;
@@ -155,7 +155,9 @@ fn a_step_of_more_samples_than_the_maximum_is_refused_at_once() {
             (s, last_error(&i), samples(&mut i))
         });
         assert_eq!(s, fmi2Error, "h = {h}");
-        assert!(msg.contains("samples") || msg.contains("resolution"), "{msg}");
+        // Refused by the controller's sample bound or, for steps the time axis cannot resolve,
+        // by the plumbing's time-axis rule.
+        assert!(msg.contains("samples") || msg.contains("too large"), "{msg}");
         assert_eq!(n, 0, "refused before any sample");
     }
     // Just below the maximum: taken, bounded.
@@ -170,11 +172,17 @@ fn a_step_of_more_samples_than_the_maximum_is_refused_at_once() {
 
 // ---- the sample clock at large absolute times --------------------------------------------
 
+/// The controller declares its sample clock's resolution (Ts/8) through `Slave::time_resolution`;
+/// the plumbing's rule (ulp(t) ≤ TIME_RESOLUTION · resolution, i.e. 8 ulp(t) ≤ 10⁻⁶·Ts) refuses
+/// the times beyond it, with the plumbing's message.
 #[test]
 fn times_beyond_the_sample_resolution_are_refused() {
-    let lim = time_limit(0.01);
-    assert!(lim > 1e6 && lim < 1e7, "{lim}");
-    for t0 in [1.01 * lim, 1e8, 1e14, 1e15, -1e12] {
+    let res = time_resolution(0.01);
+    assert_eq!(res, 0.01 / 8.0);
+    let limit = |t: f64| fmi2::instance::ulp(t) > fmi2::instance::TIME_RESOLUTION * res;
+    let lim = (0..64).map(|e| 2f64.powi(e)).find(|&t| limit(t)).unwrap();
+    assert_eq!(lim, 2f64.powi(23));
+    for t0 in [lim, 1e8, 1e14, 1e15, -1e12] {
         let (s, msg) = within(10, format!("t0 = {t0}"), move || {
             let mut i = new_inst();
             let mut s = start(&mut i, t0, &[]);
@@ -186,10 +194,10 @@ fn times_beyond_the_sample_resolution_are_refused() {
             (s, last_error(&i))
         });
         assert_eq!(s, fmi2Error, "t0 = {t0}");
-        assert!(msg.contains("resolution"), "{msg}");
+        assert!(msg.contains("too large") && msg.contains("internal step"), "{msg}");
     }
     // Within the limit: one sample per period, also across the limit's neighbourhood.
-    for t0 in [-1e5, 1e5, 0.99 * lim - 1.0] {
+    for t0 in [-1e5, 1e5, lim - 1.0] {
         let n = within(10, format!("t0 = {t0}"), move || {
             let mut i = new_inst();
             assert_eq!(start(&mut i, t0, &[]), fmi2OK);

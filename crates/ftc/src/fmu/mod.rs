@@ -37,10 +37,13 @@ pub const SAMPLE_TOL: f64 = 1e-6;
 /// instead of keeping the importer waiting.
 pub const MAX_SAMPLES_PER_STEP: u64 = 100_000;
 
-/// Largest |t| [s] at which the sample clock of period `ts` is resolved:
-/// 8 ulp(t) ≤ SAMPLE_TOL·ts, i.e. |t| ≤ SAMPLE_TOL·ts/(8ε) (5.6e6 s at Ts = 10 ms).
-pub fn time_limit(ts: f64) -> f64 {
-    SAMPLE_TOL * ts / (8.0 * f64::EPSILON)
+/// The time resolution the sample clock of period `ts` needs, declared to the plumbing through
+/// [`Slave::time_resolution`]: the plumbing refuses times with ulp(t) > TIME_RESOLUTION · this
+/// ([`fmi2::instance::check_resolution`]), i.e. it keeps 8 ulp(t) ≤ SAMPLE_TOL·Ts, so that
+/// doubles near t are finer than 1/8 of the sample tolerance and no sample instant is lost or
+/// moved between steps (|t| < 2²³ s ≈ 97 days at Ts = 10 ms). It equals Ts/8.
+pub fn time_resolution(ts: f64) -> f64 {
+    SAMPLE_TOL * ts / (8.0 * fmi2::instance::TIME_RESOLUTION)
 }
 
 /// The start values of the inputs: DieselAirPath's steady state at n_e = 1500 rpm, u_delta =
@@ -112,18 +115,10 @@ impl AirPathFTC {
         k
     }
 
-    /// `Err` when |t| is so large that doubles near t are coarser than 1/8 of the sample
-    /// tolerance SAMPLE_TOL·Ts: sample instants could then be lost or moved between steps.
-    fn check_resolution(&self, t: f64) -> Result<(), String> {
-        let ts = self.params.sample_period;
-        let lim = time_limit(ts);
-        if t.is_finite() && t.abs() <= lim {
-            Ok(())
-        } else {
-            Err(format!(
-                "time {t} s is beyond the resolution of the controller's sample clock: with sample_period = {ts} s, |t| must be <= {lim:.4e} s (a double near t is then finer than 1/8 of the sample tolerance {SAMPLE_TOL}·Ts)"
-            ))
-        }
+    /// The plumbing's time-axis rule ([`fmi2::instance::check_resolution`]) for a time of the
+    /// sample clock that the plumbing does not see (a restored start time or next sample).
+    fn check_clock(&self, t: f64) -> Result<(), String> {
+        fmi2::instance::check_resolution(t, time_resolution(self.params.sample_period), "the model's internal step")
     }
 
     /// Applies a parameter change: validate, undo on error, rebuild the (not yet started)
@@ -194,6 +189,12 @@ impl Slave for AirPathFTC {
         &VARIABLES
     }
 
+    /// The sample clock's resolution ([`time_resolution`]): the plumbing refuses start, stop and
+    /// communication times at which doubles do not resolve the sample instants.
+    fn time_resolution(&self) -> Option<f64> {
+        Some(time_resolution(self.params.sample_period))
+    }
+
     fn instantiate(_resource_dir: Option<&Path>, _log: &Logger) -> Result<Self, String> {
         AirPathFTC::new()
     }
@@ -209,7 +210,6 @@ impl Slave for AirPathFTC {
     }
 
     fn exit_initialization_mode(&mut self, start: f64, log: &Logger) -> CallResult {
-        self.check_resolution(start).map_err(Failure::error)?;
         self.t0 = start;
         if !self.built || self.ctl.started() {
             self.rebuild().map_err(Failure::error)?;
@@ -229,7 +229,6 @@ impl Slave for AirPathFTC {
         let ts = self.params.sample_period;
         let tol = SAMPLE_TOL * ts;
         let end = t + h;
-        self.check_resolution(t).and_then(|_| self.check_resolution(end)).map_err(Failure::error)?;
         // A sample clock ahead of the communication time would silently take no samples.
         if self.k > 0 && self.sample_time(self.k - 1) >= t + tol {
             return Err(Failure::error(format!(
@@ -275,9 +274,9 @@ impl Slave for AirPathFTC {
         if self.ctl.plant_params() != &airpath::Params::default() {
             return Err("the controller's copy of the plant parameters is not the published set".to_string());
         }
-        self.check_resolution(self.t0)?;
+        self.check_clock(self.t0)?;
         let next = self.sample_time(self.k);
-        self.check_resolution(next).map_err(|e| format!("sample clock at sample {}: {e}", self.k))?;
+        self.check_clock(next).map_err(|e| format!("sample clock at sample {}: {e}", self.k))?;
         self.ctl.revalidate()?;
         if self.out().samples > self.k {
             return Err(format!(
