@@ -4,11 +4,12 @@
 //! `cargo run --release -p ftc-design --example closed_loop [-- --alg CESTA_L2 --scen F1 --disc EULER --dur 180 --csv out.csv]`
 
 use ftc::params::{Algorithm, Discretisation, Params};
+use ftc_design::cli::{option, with_overrides};
 use ftc_design::sim::{TABLE_HEADER, metrics, run, scenarios, table_row};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let get = |k: &str| args.iter().position(|a| a == k).and_then(|i| args.get(i + 1)).cloned();
+    let get = |k: &str| option(&args, k);
     let algs: Vec<Algorithm> = match get("--alg") {
         Some(a) => Algorithm::ALL.iter().copied().filter(|x| a.split(',').any(|n| n == x.name())).collect(),
         None => Algorithm::ALL.to_vec(),
@@ -29,17 +30,9 @@ fn main() {
             {
                 continue;
             }
-            let mut p = Params { algorithm: alg, ..Params::default() };
             // --set key=json_value (repeatable) overrides any parameter.
-            for (i, a) in args.iter().enumerate() {
-                if a == "--set"
-                    && let Some((k, v)) = args.get(i + 1).and_then(|kv| kv.split_once('='))
-                {
-                    let mut j = serde_json::to_value(&p).unwrap();
-                    j[k] = serde_json::from_str(v).expect("JSON value");
-                    p = serde_json::from_value(j).expect("valid parameter");
-                }
-            }
+            let mut p =
+                with_overrides(Params { algorithm: alg, ..Params::default() }, &args).unwrap_or_else(|e| panic!("{e}"));
             if let Some(d) = disc {
                 p.discretisation = d;
             }

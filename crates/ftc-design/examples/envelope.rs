@@ -19,6 +19,7 @@
 
 use airpath::Faults;
 use ftc::params::{Algorithm, Params};
+use ftc_design::cli::{option, with_overrides};
 use ftc_design::sim::{
     Drive, FastCycle, Noise, RunConfig, Sample, convergence_time, flagged_time, run_cfg, settled_p2p,
 };
@@ -31,22 +32,12 @@ const STARTS: [Option<(f64, f64)>; 4] = [Some((0.0, 100.0)), Some((20.0, 50.0)),
 
 /// Default parameters for `alg` with the `--set key=json` overrides of the command line.
 fn params(args: &[String], alg: Algorithm) -> Params {
-    let mut p = Params { algorithm: alg, ..Params::default() };
-    for (i, a) in args.iter().enumerate() {
-        if a == "--set"
-            && let Some((k, v)) = args.get(i + 1).and_then(|kv| kv.split_once('='))
-        {
-            let mut j = serde_json::to_value(&p).unwrap();
-            j[k] = serde_json::from_str(v).expect("JSON value");
-            p = serde_json::from_value(j).expect("valid parameter");
-        }
-    }
-    p
+    with_overrides(Params { algorithm: alg, ..Params::default() }, args).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let get = |k: &str| args.iter().position(|a| a == k).and_then(|i| args.get(i + 1)).cloned();
+    let get = |k: &str| option(&args, k);
     let quick = args.iter().any(|a| a == "--quick");
     let detail = args.iter().any(|a| a == "--detail");
     let algs: Vec<Algorithm> = match get("--alg") {

@@ -10,6 +10,7 @@
 
 use airpath::Faults;
 use ftc::params::{Algorithm, Discretisation, Params, SetpointSource};
+use ftc_design::cli::option;
 use ftc_design::sim::{Drive, FastCycle, Noise, RunConfig, run_observed, scenarios};
 
 /// FNV-1a, 64 bit (stable across Rust versions, unlike `DefaultHasher`).
@@ -46,8 +47,7 @@ fn hashes(p: &Params, cfg: &RunConfig) -> String {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let get = |k: &str| args.iter().position(|a| a == k).and_then(|i| args.get(i + 1)).cloned();
-    let dur: f64 = get("--dur").map_or(180.0, |d| d.parse().unwrap());
+    let dur: f64 = option(&args, "--dur").map_or(180.0, |d| d.parse().unwrap());
     let thesis = |faults: Faults| RunConfig { faults, ..RunConfig::thesis(dur) };
     for alg in Algorithm::ALL {
         let p = Params { algorithm: alg, ..Params::default() };

@@ -12,6 +12,7 @@
 #![warn(missing_docs)]
 #![allow(rustdoc::broken_intra_doc_links)]
 
+pub mod cli;
 pub mod diag_bench;
 pub mod optimize;
 pub mod sim;
