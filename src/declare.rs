@@ -321,6 +321,31 @@ pub trait Parameterised<P> {
     fn update_parameters(&mut self, f: &mut dyn FnMut(&mut P)) -> SetResult;
 }
 
+/// The usual body of [`Parameterised::update_parameters`]: applies `f` to `p`, checks the
+/// result with `validate` and, if it is invalid, restores the old value and returns the error.
+///
+/// ```
+/// let positive = |v: &f64| if *v > 0.0 { Ok(()) } else { Err("must be > 0".to_string()) };
+/// let mut x = 1.0;
+/// assert!(fmi2::declare::update_validated(&mut x, |v| *v = -2.0, positive).is_err());
+/// assert_eq!(x, 1.0);
+/// fmi2::declare::update_validated(&mut x, |v| *v = 3.0, positive).unwrap();
+/// assert_eq!(x, 3.0);
+/// ```
+pub fn update_validated<P: Clone>(
+    p: &mut P,
+    f: impl FnOnce(&mut P),
+    validate: impl FnOnce(&P) -> Result<(), String>,
+) -> Result<(), String> {
+    let old = p.clone();
+    f(p);
+    let checked = validate(p);
+    if checked.is_err() {
+        *p = old;
+    }
+    checked
+}
+
 /// The declared range of one Real parameter (or vector element) of `P`.
 pub struct Range<P> {
     /// The FMU variable name (`c_wpsiVec[1]`, `Q_c[1,2]`, ...).

@@ -426,12 +426,7 @@ impl Parameterised<Params> for DieselAirPath {
     /// The whole parameter set is validated after every change and the change is undone if it
     /// is invalid.
     fn update_parameters(&mut self, f: &mut dyn FnMut(&mut Params)) -> SetResult {
-        let old = self.plant.params.clone();
-        f(&mut self.plant.params);
-        if let Err(e) = self.plant.params.validate() {
-            self.plant.params = old;
-            return Err(e);
-        }
+        fmi2::declare::update_validated(&mut self.plant.params, f, Params::validate)?;
         self.initialized = false;
         Ok(None)
     }
@@ -445,12 +440,7 @@ impl Parameterised<Faults> for DieselAirPath {
     /// The fault set is validated after every change and the change is undone if it is
     /// invalid. Faults are tunable: the plant stays initialized, the next step uses them.
     fn update_parameters(&mut self, f: &mut dyn FnMut(&mut Faults)) -> SetResult {
-        let old = self.plant.faults.clone();
-        f(&mut self.plant.faults);
-        if let Err(e) = self.plant.faults.validate() {
-            self.plant.faults = old;
-            return Err(e);
-        }
+        fmi2::declare::update_validated(&mut self.plant.faults, f, Faults::validate)?;
         Ok(None)
     }
 }

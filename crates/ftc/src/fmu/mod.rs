@@ -124,12 +124,7 @@ impl AirPathFTC {
     /// Applies a parameter change: validate, undo on error, rebuild the (not yet started)
     /// controller so that the start outputs reflect the new values.
     fn set_param(&mut self, f: impl FnOnce(&mut Params)) -> SetResult {
-        let old = self.params.clone();
-        f(&mut self.params);
-        if let Err(e) = self.params.validate() {
-            self.params = old;
-            return Err(e);
-        }
+        fmi2::declare::update_validated(&mut self.params, f, Params::validate)?;
         self.built = false;
         self.rebuild()?;
         Ok(None)
