@@ -303,6 +303,54 @@ mod tests {
         assert!(rel(w, x.omega_t) < 1e-8, "{w}");
     }
 
+    /// Against the plant's own sub-models (`airpath::dynamics::submodels`) over the envelope:
+    /// the compressor flow, η_tm, the turbine flow, η_vol, W_ei and W_f are the same arithmetic,
+    /// bit for bit; the EGR flow divides by (1 − Π_egropt) where the plant multiplies by its
+    /// precomputed reciprocal, so it agrees to rounding only (why `egr_flow` stays here:
+    /// switching it would move the controller's output bits). η_c is scheduled on the measured
+    /// W_c, the plant's K7 on the map's, so there is no sub-model with the same input.
+    #[test]
+    fn maps_are_the_plant_sub_models() {
+        use airpath::dynamics::submodels;
+        let p = Params::default();
+        let d = airpath::Derived::new(&p);
+        let c = ModelConsts::new(&p);
+        let mut egr_differs = 0;
+        for p_im in [1.02e5, 1.3e5, 1.9e5, 2.6e5, 3.4e5] {
+            for p_em in [1.05e5, 1.6e5, 2.4e5, 3.3e5, 4.5e5] {
+                for (omega_t, t_em) in [(1500.0, 500.0), (4000.0, 650.0), (9000.0, 800.0), (14000.0, 1000.0)] {
+                    let comp = submodels::compressor(&d, p_im, omega_t);
+                    assert_eq!(compressor_flow(&p, omega_t, p_im).to_bits(), comp.W_c.to_bits());
+                    for u in [0.0f64, 15.0, 40.0, 70.0, 85.0, 100.0] {
+                        let tb = submodels::turbine(&d, u.max(20.0), p_em, t_em, omega_t);
+                        assert_eq!(vgt_flow(&p, u.max(20.0), p_em, t_em).to_bits(), tb.W_t.to_bits());
+                        assert_eq!(eta_tm(&p, omega_t, t_em, p_em).to_bits(), tb.eta_tm.to_bits());
+                        let e = submodels::egr_valve(&d, u, p_im, p_em, t_em).W_valve;
+                        let w = egr_flow(&p, u, p_im, p_em, t_em);
+                        assert!((w - e).abs() <= 1e-12 * e.abs(), "{w} {e}");
+                        egr_differs += usize::from(w.to_bits() != e.to_bits());
+                    }
+                }
+                for (n_e, u_delta) in [(1000.0, 50.0), (1500.0, 120.0), (2000.0, 210.0)] {
+                    let f = submodels::cylinder_flows(&d, p_im, n_e, u_delta, 0.2);
+                    assert_eq!(eta_vol(&p, p_im, n_e).to_bits(), f.eta_vol.to_bits());
+                    assert_eq!(w_ei(&p, &c, p_im, n_e).to_bits(), f.W_ei.to_bits());
+                    assert_eq!(w_f(&c, u_delta, n_e).to_bits(), f.W_f.to_bits());
+                }
+            }
+        }
+        // Pressure ratios inside (Π_egropt, 1), where the two forms of Ψ_egr differ.
+        for k in 1..20_000 {
+            let p_em = 2.0e5;
+            let p_im = p_em * (p.PI_egropt + (1.0 - p.PI_egropt) * k as f64 / 20_000.0);
+            let e = submodels::egr_valve(&d, 30.0, p_im, p_em, 700.0).W_valve;
+            let w = egr_flow(&p, 30.0, p_im, p_em, 700.0);
+            assert!((w - e).abs() <= 1e-12 * e.abs(), "{w} {e}");
+            egr_differs += usize::from(w.to_bits() != e.to_bits());
+        }
+        assert!(egr_differs > 0, "the EGR flow is now bit-identical: use submodels::egr_valve");
+    }
+
     /// Gn·Gn⁻¹ = I and flows_for inverts sdot.
     #[test]
     fn decoupling_inverts() {
