@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{55796fc1-821c-fcb1-50e0-368bf34753e1}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{496acd07-dd31-59a9-0c0d-18954ae6ed41}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DieselAirPath" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -75,7 +75,7 @@
     <Category name="logStatusFatal" description="Messages of calls that returned fmi2Fatal (always logged)"/>
     <Category name="logAll" description="All of the above"/>
   </LogCategories>
-  <DefaultExperiment startTime="0" stopTime="10" stepSize="0.01"/>
+  <DefaultExperiment startTime="0" stopTime="10" tolerance="1e-6" stepSize="0.01"/>
   <ModelVariables>
     <ScalarVariable name="n_e" valueReference="100" description="Engine speed; saturated to [500, 2000] rpm inside the model (docs/plant-model.md#inputs-and-their-saturation, saturation row 1)" causality="input" variability="continuous">
       <Real unit="rpm" min="500" max="2000" start="1500"/>
@@ -527,7 +527,7 @@
     <ScalarVariable name="solver_code" valueReference="507" description="Integer mirror of the Solver Enumeration (1 RK4, 2 ADAPTIVE) for importers without Enumeration support" causality="parameter" variability="fixed">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="rel_tol" valueReference="506" description="Relative tolerance of the ADAPTIVE solver when fmi2SetupExperiment defines none (absolute tolerances rel_tol times the typical size of each state: 1e5 Pa, 0.2, 1e4 rad/s, 100 %)" causality="parameter" variability="fixed">
+    <ScalarVariable name="rel_tol" valueReference="506" description="Relative tolerance of the ADAPTIVE solver when fmi2SetupExperiment defines none (importers that pass the DefaultExperiment tolerance, 1e-6, as fmpy and fmuCheck do, define one: set the tolerance in the importer; absolute tolerances rel_tol times the typical size of each state: 1e5 Pa, 0.2, 1e4 rad/s, 100 %)" causality="parameter" variability="fixed">
       <Real min="1e-12" max="0.01" start="1e-6"/>
     </ScalarVariable>
     <ScalarVariable name="u_egr1" valueReference="600" description="EGR actuator lag state 1, state 6 (docs/plant-model.md#egr-actuator)" causality="local" variability="continuous">

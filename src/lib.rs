@@ -68,6 +68,12 @@ pub trait Slave: Sized + Clone + serde::Serialize + serde::de::DeserializeOwned 
     /// Identity and metadata.
     const INFO: ModelInfo;
 
+    /// `tolerance` of `<DefaultExperiment>`: the relative tolerance an importer passes to
+    /// `fmi2SetupExperiment` by default. Declare it only when the model's integration uses the
+    /// tolerance of `fmi2SetupExperiment` (an error-controlled solver); `None` (default) omits
+    /// the attribute, which FMI 2.0 makes optional.
+    const DEFAULT_TOLERANCE: Option<f64> = None;
+
     /// The variable table: one row per variable, with explicit value references.
     fn variables() -> &'static [Var<Self>];
 

@@ -222,6 +222,8 @@ struct DefaultExperiment {
     start: String,
     #[serde(rename = "@stopTime")]
     stop: String,
+    #[serde(rename = "@tolerance", skip_serializing_if = "Option::is_none")]
+    tolerance: Option<String>,
     #[serde(rename = "@stepSize")]
     step: String,
 }
@@ -356,6 +358,11 @@ pub fn model_description<T: Slave>() -> Result<String, String> {
     check_table(vars)?;
     let model = T::instantiate(None, &Logger::silent())?;
     let info = T::INFO;
+    if let Some(t) = T::DEFAULT_TOLERANCE
+        && !(t.is_finite() && t > 0.0)
+    {
+        return Err(format!("DefaultExperiment tolerance {t} must be finite and > 0"));
+    }
 
     let mut unit_names: Vec<&'static str> = vars
         .iter()
@@ -470,6 +477,7 @@ pub fn model_description<T: Slave>() -> Result<String, String> {
         default_experiment: DefaultExperiment {
             start: fmt_f64(info.default_experiment.0),
             stop: fmt_f64(info.default_experiment.1),
+            tolerance: T::DEFAULT_TOLERANCE.map(fmt_f64),
             step: fmt_f64(info.default_experiment.2),
         },
         variables: ModelVariables { vars: vars.iter().map(|v| scalar(v, &model)).collect() },

@@ -325,6 +325,17 @@ fn table_and_description_are_consistent() {
 }
 
 #[test]
+fn default_experiment_has_the_declared_tolerance_only() {
+    let xml = model_description::<Dahlquist>().unwrap();
+    assert!(xml.contains("<DefaultExperiment startTime=\"0\" stopTime=\"10\" stepSize=\"0.01\"/>"), "{xml}");
+    let xml = model_description::<Tiny>().unwrap();
+    assert!(
+        xml.contains("<DefaultExperiment startTime=\"0\" stopTime=\"1\" tolerance=\"1e-5\" stepSize=\"0.1\"/>"),
+        "{xml}"
+    );
+}
+
+#[test]
 fn full_lifecycle_and_reset() {
     let mut i = initialized();
     for n in 0..100 {
@@ -823,6 +834,7 @@ impl Slave for Tiny {
         license: "none",
         default_experiment: (0.0, 1.0, 0.1),
     };
+    const DEFAULT_TOLERANCE: Option<f64> = Some(1e-5);
     fn variables() -> &'static [Var<Self>] {
         TINY_VARS
     }

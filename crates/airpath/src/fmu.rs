@@ -457,7 +457,7 @@ const OPTIONS: &[Var<DieselAirPath>] = &[Var::parameter(
         m.initialized = false;
         Ok(None)
     },
-    "Relative tolerance of the ADAPTIVE solver when fmi2SetupExperiment defines none (absolute tolerances rel_tol times the typical size of each state: 1e5 Pa, 0.2, 1e4 rad/s, 100 %)",
+    "Relative tolerance of the ADAPTIVE solver when fmi2SetupExperiment defines none (importers that pass the DefaultExperiment tolerance, 1e-6, as fmpy and fmuCheck do, define one: set the tolerance in the importer; absolute tolerances rel_tol times the typical size of each state: 1e5 Pa, 0.2, 1e4 rad/s, 100 %)",
 )];
 
 /// Locals (value references 6xx).
@@ -537,6 +537,8 @@ impl Slave for DieselAirPath {
         license: "LGPL-3.0-or-later",
         default_experiment: (0.0, 10.0, 0.01),
     };
+    /// The ADAPTIVE solver uses the tolerance of fmi2SetupExperiment; RK4 (default) ignores it.
+    const DEFAULT_TOLERANCE: Option<f64> = Some(crate::solver::DEFAULT_REL_TOL);
 
     fn variables() -> &'static [Var<Self>] {
         &VARIABLES
