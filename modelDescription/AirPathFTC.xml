@@ -80,7 +80,7 @@
     <Category name="logStatusFatal" description="Messages of calls that returned fmi2Fatal (always logged)"/>
     <Category name="logAll" description="All of the above"/>
   </LogCategories>
-  <DefaultExperiment startTime="0" stopTime="10" stepSize="0.01"/>
+  <DefaultExperiment startTime="0" stopTime="10" tolerance="1e-6" stepSize="0.01"/>
   <ModelVariables>
     <ScalarVariable name="n_e" valueReference="100" description="Engine speed (exogenous); clamped to [500, 2000] rpm inside" causality="input" variability="continuous">
       <Real unit="rpm" min="0" max="10000" start="1500"/>

@@ -579,6 +579,9 @@ impl Slave for AirPathFTC {
         license: "LGPL-3.0-or-later",
         default_experiment: (0.0, 10.0, 0.01),
     };
+    /// The controller integrates nothing and ignores the tolerance; it declares the plant's
+    /// (`airpath` ADAPTIVE default), so a master coupling both FMUs finds one tolerance.
+    const DEFAULT_TOLERANCE: Option<f64> = Some(1e-6);
 
     fn variables() -> &'static [Var<Self>] {
         &VARIABLES
