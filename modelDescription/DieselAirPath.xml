@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{496acd07-dd31-59a9-0c0d-18954ae6ed41}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DieselAirPath" guid="{344ea179-ebf1-0662-79d4-2ddee55043c7}" description="Wahlstrom &amp; Eriksson (2011) mean value model of a 6-cylinder Scania diesel engine air path with EGR and VGT, with actuator and sensor fault injection" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DieselAirPath" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -87,7 +87,7 @@
       <Real unit="%" min="0" max="100" start="80"/>
     </ScalarVariable>
     <ScalarVariable name="u_vgt" valueReference="103" description="VGT command (0 closed, 100 open), before the dead time tau_dvgt; saturated to [20, 100] (docs/plant-model.md#inputs-and-their-saturation, docs/plant-model.md#turbine-and-vgt)" causality="input" variability="continuous">
-      <Real unit="%" min="20" max="100" start="75"/>
+      <Real unit="%" min="20" max="100" start="65"/>
     </ScalarVariable>
     <ScalarVariable name="p_im" valueReference="200" description="Intake manifold pressure as measured (true value + sensor bias fault_p_im_bias), state 1 (thesis eq. 4.1, D1 in docs/plant-model.md#state-equations)" causality="output" variability="continuous">
       <Real unit="Pa" displayUnit="bar"/>
@@ -529,6 +529,12 @@
     </ScalarVariable>
     <ScalarVariable name="rel_tol" valueReference="506" description="Relative tolerance of the ADAPTIVE solver when fmi2SetupExperiment defines none (importers that pass the DefaultExperiment tolerance, 1e-6, as fmpy and fmuCheck do, define one: set the tolerance in the importer; absolute tolerances rel_tol times the typical size of each state: 1e5 Pa, 0.2, 1e4 rad/s, 100 %)" causality="parameter" variability="fixed">
       <Real min="1e-12" max="0.01" start="1e-6"/>
+    </ScalarVariable>
+    <ScalarVariable name="init_u_egr" valueReference="508" description="EGR command of the steady state the plant starts at (init_steady_state) when the input u_egr is not set before initialization; a u_egr set before initialization is used instead (docs/fmi-design.md#default-run)" causality="parameter" variability="fixed">
+      <Real unit="%" min="0" max="100" start="80"/>
+    </ScalarVariable>
+    <ScalarVariable name="init_u_vgt" valueReference="509" description="VGT command of the steady state the plant starts at (init_steady_state) when the input u_vgt is not set before initialization; a u_vgt set before initialization is used instead. Default 75 % with the start value u_vgt = 65 %: the default run is the published VGT step 75 -&gt; 65 % at t = 0 (docs/fmi-design.md#default-run)" causality="parameter" variability="fixed">
+      <Real unit="%" min="20" max="100" start="75"/>
     </ScalarVariable>
     <ScalarVariable name="u_egr1" valueReference="600" description="EGR actuator lag state 1, state 6 (docs/plant-model.md#egr-actuator)" causality="local" variability="continuous">
       <Real unit="%"/>

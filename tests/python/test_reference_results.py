@@ -101,6 +101,35 @@ def test_plant_reference_is_the_published_vgt_step():
         assert ref["W_c"][k] == pytest.approx(w, rel=1e-4), t
 
 
+def test_default_run_is_the_published_vgt_step_at_t0():
+    """`fmpy simulate DieselAirPath.fmu` without options (docs/fmi-design.md#default-run): not flat,
+    the plant's published VGT step 75 -> 65 % at t = 0 from the steady state at 75 % (init_u_vgt;
+    the start value of u_vgt is 65 %) — the shipped reference run, whose step is at t = 1 s,
+    shifted by 1 s, every output; W_c at the published checkpoints."""
+    from fmpy import read_model_description
+    from test_plant_fmu import CHECK_T, WC_CASE1
+    md = read_model_description(str(fmu_path("DieselAirPath")))
+    de = md.defaultExperiment
+    sim = simulate_fmu(str(fmu_path("DieselAirPath")))
+    t = sim["time"]
+    assert t[0] == float(de.startTime) and t[-1] == pytest.approx(float(de.stopTime))
+    assert np.allclose(np.diff(t), float(de.stepSize))
+    ref = experiment("DieselAirPath")["reference"]
+    k0 = int(np.argmin(np.abs(ref["time"] - 1.0)))
+    n = len(ref) - k0
+    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    assert set(outputs) == set(ref.dtype.names[1:])
+    moving = [o for o in outputs if np.ptp(sim[o]) > 1e-3 * np.max(np.abs(sim[o]))]
+    assert {"W_c", "p_em", "p_im", "omega_t", "u_vgt_act", "W_t", "lambda_O"} <= set(moving), moving
+    # the same model and inputs 1 s later: only the rounding of the times (delay breakpoints,
+    # sub-step cuts) differs
+    errs = {o: float(np.max(np.abs(sim[o][:n] - ref[o][k0:])) / np.max(np.abs(ref[o][k0:]))) for o in outputs}
+    assert max(errs.values()) < 1e-7, errs
+    for tc, w in zip(CHECK_T, WC_CASE1):
+        k = int(np.argmin(np.abs(t - (tc - 1.0))))
+        assert sim["W_c"][k] == pytest.approx(w, rel=1e-4), tc
+
+
 def test_controller_reference_is_a_closed_loop_with_a_detected_fault():
     exp = experiment("AirPathFTC")
     ref = exp["reference"]

@@ -46,13 +46,30 @@ pub struct DieselAirPath {
     start_time: f64,
     /// Inputs outside their saturation range already warned about (once per input).
     warned: [bool; 4],
+    /// The operating point of the steady-state initialization for the actuator commands the
+    /// importer did not set before initialization: parameters `init_u_egr`, `init_u_vgt` [%].
+    init_point: [f64; 2],
+    /// Whether u_egr, u_vgt were set by the importer before initialization (then the steady
+    /// state is computed for the value set, as for n_e and u_delta).
+    set_before_init: [bool; 2],
 }
+
+/// Start values of the actuator commands: the plant starts at the steady state of
+/// `INIT_POINT` (`init_u_egr`, `init_u_vgt`) and u_vgt steps to 65 % at t = 0, the first VGT
+/// step test of the model's simulation protocol (docs/plant-model.md#published-vgt-step-tests),
+/// unless the importer sets the commands (docs/fmi-design.md#default-run).
+const START_COMMANDS: [f64; 2] = [80.0, 65.0];
+/// Defaults of `init_u_egr`, `init_u_vgt` [%]: the operating point of that step test before the step.
+const INIT_POINT: [f64; 2] = [80.0, 75.0];
 
 impl DieselAirPath {
     /// Sets one raw input; a finite value outside the saturation range (docs/plant-model.md#saturations) is accepted
     /// and saturated inside the model, with a warning the first time.
     fn set_input(&mut self, i: usize, v: f64) -> SetResult {
         let mut u = self.plant.inputs;
+        if i >= 2 && self.phase != Phase::Stepping {
+            self.set_before_init[i - 2] = true;
+        }
         match i {
             0 => u.n_e = v,
             1 => u.u_delta = v,
@@ -97,8 +114,30 @@ impl DieselAirPath {
         Ok(())
     }
 
+    /// The inputs the steady state is computed for: the inputs, with the actuator commands
+    /// the importer did not set replaced by `init_u_egr`, `init_u_vgt`.
+    fn initial_operating_point(&self) -> crate::dynamics::Inputs {
+        let mut u = self.plant.inputs;
+        if !self.set_before_init[0] {
+            u.u_egr = self.init_point[0];
+        }
+        if !self.set_before_init[1] {
+            u.u_vgt = self.init_point[1];
+        }
+        u
+    }
+
     fn initialize(&mut self, log: &Logger) -> CallResult {
-        let report = self.plant.initialize(self.start_time).map_err(Failure::error)?;
+        let inputs = self.plant.inputs;
+        let u0 = if self.plant.init_steady_state { self.initial_operating_point() } else { inputs };
+        self.plant.inputs = u0;
+        let report = self.plant.initialize(self.start_time);
+        self.plant.inputs = inputs;
+        let report = report.map_err(Failure::error)?;
+        if u0 != inputs {
+            // the commands at t0 enter the dead times: the step response follows
+            self.plant.try_set_inputs(inputs).map_err(Failure::error)?;
+        }
         self.check_outputs("initialization")?;
         self.initialized = true;
         let mut res = Fmi2Res::Ok;
@@ -114,8 +153,22 @@ impl DieselAirPath {
             res = Fmi2Res::Warning;
         }
         if self.plant.init_steady_state {
+            let (of, then) = if u0 == inputs {
+                ("the initial inputs".to_string(), String::new())
+            } else {
+                (
+                    format!(
+                        "u_egr = {} %, u_vgt = {} % (init_u_egr, init_u_vgt: the commands not set before initialization)",
+                        u0.u_egr, u0.u_vgt
+                    ),
+                    format!(
+                        "; the inputs u_egr = {} %, u_vgt = {} % act from t = {}",
+                        inputs.u_egr, inputs.u_vgt, self.start_time
+                    ),
+                )
+            };
             log.event(&format!(
-                "steady state of the initial inputs reached after {:.3} s simulated (scaled residual {:.2e}, converged: {})",
+                "steady state of {of} reached after {:.3} s simulated (scaled residual {:.2e}, converged: {}){then}",
                 report.settle_time, report.residual, report.converged
             ));
             if !report.converged {
@@ -444,21 +497,55 @@ const FAULTS_AND_OPTIONS: &[Var<DieselAirPath>] = &[
     ),
 ];
 
-/// Options after the solver (value reference 506).
-const OPTIONS: &[Var<DieselAirPath>] = &[Var::parameter(
-    506,
-    "rel_tol",
-    Variability::Fixed,
-    None,
-    Some(REL_TOL_RANGE),
-    |m| m.plant.rel_tol,
-    |m, v| {
-        m.plant.rel_tol = v;
-        m.initialized = false;
-        Ok(None)
-    },
-    "Relative tolerance of the ADAPTIVE solver when fmi2SetupExperiment defines none (importers that pass the DefaultExperiment tolerance, 1e-6, as fmpy and fmuCheck do, define one: set the tolerance in the importer; absolute tolerances rel_tol times the typical size of each state: 1e5 Pa, 0.2, 1e4 rad/s, 100 %)",
-)];
+/// A fixed parameter of the initial operating point (`init_point[$i]`).
+macro_rules! init_point {
+    ($vr:expr, $name:expr, $i:expr, $desc:expr) => {
+        Var::parameter(
+            $vr,
+            $name,
+            Variability::Fixed,
+            Some("%"),
+            Some(INPUT_LIMITS[2 + $i]),
+            |m: &DieselAirPath| m.init_point[$i],
+            |m: &mut DieselAirPath, v| {
+                m.init_point[$i] = v;
+                m.initialized = false;
+                Ok(None)
+            },
+            $desc,
+        )
+    };
+}
+
+/// Options after the solver (value references 506, 508, 509).
+const OPTIONS: &[Var<DieselAirPath>] = &[
+    Var::parameter(
+        506,
+        "rel_tol",
+        Variability::Fixed,
+        None,
+        Some(REL_TOL_RANGE),
+        |m| m.plant.rel_tol,
+        |m, v| {
+            m.plant.rel_tol = v;
+            m.initialized = false;
+            Ok(None)
+        },
+        "Relative tolerance of the ADAPTIVE solver when fmi2SetupExperiment defines none (importers that pass the DefaultExperiment tolerance, 1e-6, as fmpy and fmuCheck do, define one: set the tolerance in the importer; absolute tolerances rel_tol times the typical size of each state: 1e5 Pa, 0.2, 1e4 rad/s, 100 %)",
+    ),
+    init_point!(
+        508,
+        "init_u_egr",
+        0,
+        "EGR command of the steady state the plant starts at (init_steady_state) when the input u_egr is not set before initialization; a u_egr set before initialization is used instead (docs/fmi-design.md#default-run)"
+    ),
+    init_point!(
+        509,
+        "init_u_vgt",
+        1,
+        "VGT command of the steady state the plant starts at (init_steady_state) when the input u_vgt is not set before initialization; a u_vgt set before initialization is used instead. Default 75 % with the start value u_vgt = 65 %: the default run is the published VGT step 75 -> 65 % at t = 0 (docs/fmi-design.md#default-run)"
+    ),
+];
 
 /// Locals (value references 6xx).
 const LOCALS: &[Var<DieselAirPath>] = &[
@@ -545,7 +632,8 @@ impl Slave for DieselAirPath {
     }
 
     fn instantiate(_resource_dir: Option<&Path>, _log: &Logger) -> Result<Self, String> {
-        let plant = Plant::new();
+        let mut plant = Plant::new();
+        [plant.inputs.u_egr, plant.inputs.u_vgt] = START_COMMANDS;
         let out = plant.true_outputs();
         let meas = plant.measured();
         Ok(DieselAirPath {
@@ -556,6 +644,8 @@ impl Slave for DieselAirPath {
             initialized: false,
             start_time: 0.0,
             warned: [false; 4],
+            init_point: INIT_POINT,
+            set_before_init: [false; 2],
         })
     }
 
@@ -626,6 +716,12 @@ impl Slave for DieselAirPath {
         self.plant.revalidate()?;
         if !self.start_time.is_finite() {
             return Err(format!("start time {} is not finite", self.start_time));
+        }
+        for (i, (name, x)) in ["init_u_egr", "init_u_vgt"].iter().zip(self.init_point).enumerate() {
+            let (lo, hi) = INPUT_LIMITS[2 + i];
+            if !(lo..=hi).contains(&x) {
+                return Err(format!("{name} = {x} is outside [{lo}, {hi}]"));
+            }
         }
         if self.phase == Phase::Stepping && !self.plant.is_initialized() {
             return Err("the plant of a stepping FMU is not initialized".to_string());
@@ -705,7 +801,9 @@ mod tests {
         for dynamics in [true, false] {
             for (n_e, u_delta, u_egr, u_vgt) in [(1500.0, 110.0, 80.0, 75.0), (1000.0, 60.0, 20.0, 40.0)] {
                 let mut m = DieselAirPath::instantiate(None, &log).unwrap();
-                m.plant.inputs = crate::dynamics::Inputs { n_e, u_delta, u_egr, u_vgt };
+                for (i, v) in [n_e, u_delta, u_egr, u_vgt].into_iter().enumerate() {
+                    m.set_input(i, v).unwrap();
+                }
                 m.plant.modes.egr_actuator_dynamics = dynamics;
                 m.plant.modes.vgt_actuator_dynamics = dynamics;
                 m.enter_initialization_mode(0.0, &log).unwrap();
@@ -717,6 +815,70 @@ mod tests {
         observed.sort_unstable();
         observed.dedup();
         assert_eq!(observed, declared);
+    }
+
+    /// W_c and p_em every 10 ms for `n` steps after initialization; `set` is called on the
+    /// instantiated model before initialization, `at_t0` in step mode before the first step.
+    fn run(n: usize, set: &[(usize, f64)], at_t0: &[(usize, f64)], init_u_vgt: Option<f64>) -> Vec<[f64; 2]> {
+        let log = Logger::silent();
+        let mut m = DieselAirPath::instantiate(None, &log).unwrap();
+        if let Some(v) = init_u_vgt {
+            m.init_point[1] = v;
+        }
+        for &(i, v) in set {
+            m.set_input(i, v).unwrap();
+        }
+        m.enter_initialization_mode(0.0, &log).unwrap();
+        m.exit_initialization_mode(0.0, &log).unwrap();
+        for &(i, v) in at_t0 {
+            m.set_input(i, v).unwrap();
+        }
+        let mut y = vec![[m.meas.W_c, m.meas.p_em]];
+        for k in 0..n {
+            m.do_step(k as f64 * 0.01, 0.01, &log).unwrap();
+            y.push([m.meas.W_c, m.meas.p_em]);
+        }
+        y
+    }
+
+    const CASE1: [(usize, f64); 4] = [(0, 1500.0), (1, 110.0), (2, 80.0), (3, 75.0)];
+
+    /// With no input set (fmpy simulate without options), the run is the first published VGT
+    /// step test, 75 -> 65 % at t = 0 from the steady state at 75 %: bit for bit the run of an
+    /// importer that sets those inputs, with the non-minimum-phase dip of W_c
+    /// (docs/plant-model.md#published-vgt-step-tests).
+    #[test]
+    fn default_run_is_the_published_vgt_step_at_t0() {
+        let default = run(500, &[], &[], None);
+        let explicit = run(500, &CASE1, &[(3, 65.0)], None);
+        assert_eq!(default, explicit);
+        // W_c of the published step (the reference values of `plant::tests::step_test_case_1_vgt_75_to_65`,
+        // step at 1 s there), 0.04 ... 5 s after the step
+        let wc = [
+            0.2444666, 0.2443300, 0.2417792, 0.2396571, 0.2399634, 0.2410381, 0.2432338, 0.2459295, 0.2472891,
+            0.2483047,
+        ];
+        for (k, w) in [4, 5, 10, 20, 30, 50, 100, 200, 300, 500].into_iter().zip(wc) {
+            let e = (default[k][0] - w).abs() / w;
+            assert!(e < 1e-5, "W_c at t = {} s: {} against {w}", k as f64 * 0.01, default[k][0]);
+        }
+    }
+
+    /// An importer that sets u_egr and u_vgt before initialization gets the steady state of the
+    /// values it set (a flat run for constant inputs), whatever init_u_egr/init_u_vgt are; so
+    /// does one that sets init_u_vgt to the start value of u_vgt.
+    #[test]
+    fn commands_set_before_initialization_give_their_steady_state() {
+        for (set, init_u_vgt) in [(&CASE1[..], None), (&[(3, 65.0)][..], Some(30.0)), (&[][..], Some(65.0))] {
+            let y = run(200, set, &[], init_u_vgt);
+            for k in [0, 1, 100, 200] {
+                for j in 0..2 {
+                    assert!((y[k][j] - y[0][j]).abs() <= 1e-6 * y[0][j].abs(), "{set:?} {init_u_vgt:?}: {k} {y:?}");
+                }
+            }
+        }
+        // at 75 % (set) and 65 % (start value with init_u_vgt = 65) two different steady states
+        assert!((run(0, &CASE1, &[], None)[0][1] - run(0, &[], &[], Some(65.0))[0][1]).abs() > 1e3);
     }
 
     #[test]
