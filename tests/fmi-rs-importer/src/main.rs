@@ -2,7 +2,8 @@
 //! independently of this project), runs instantiate → setupExperiment → initialization →
 //! 500 doSteps of 10 ms → getReal of every Real output (finite) → reset → the same run again
 //! (identical) → terminate, checking every status, and prints one line per FMU. For
-//! DieselAirPath it also checks W_c after the steps against the published steady state (docs/plant-model.md#published-vgt-step-tests).
+//! DieselAirPath it also checks W_c after the steps against the published VGT step test, which is its default run
+//! (docs/fmi-design.md#default-run, docs/plant-model.md#published-vgt-step-tests).
 //! Exits non-zero on any failure.
 
 use std::process::ExitCode;
@@ -51,10 +52,13 @@ fn check(path: &str) -> Result<String, String> {
     if id == "DieselAirPath" {
         let i = outputs.iter().position(|o| o.0 == "W_c").ok_or("no W_c output")?;
         let w_c = first[i];
-        // Default inputs are the first published VGT step test's (1500 rpm, 110 mg, EGR 80 %, VGT 75 %), started
-        // at its steady state: W_c = 0.2444666 kg/s (docs/plant-model.md#published-vgt-step-tests).
-        if ((w_c - 0.2444666) / 0.2444666).abs() > 1e-4 {
-            return Err(format!("W_c = {w_c} after 5 s, expected 0.2444666 (published VGT step test 1)"));
+        // With no input set, the run is the first published VGT step test (1500 rpm, 110 mg, EGR 80 %, VGT
+        // 75 -> 65 %) with the step at t = 0 (docs/fmi-design.md#default-run): after 5 s, W_c = 0.2483047 kg/s,
+        // the published value 5 s after the step (docs/plant-model.md#published-vgt-step-tests).
+        if ((w_c - 0.2483047) / 0.2483047).abs() > 1e-4 {
+            return Err(format!(
+                "W_c = {w_c} after 5 s, expected 0.2483047 (published VGT step test 1, 5 s after the step)"
+            ));
         }
         extra = format!(", W_c = {w_c:.7} kg/s");
     }
