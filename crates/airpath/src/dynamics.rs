@@ -349,7 +349,25 @@ pub fn evaluate_with(
     u_egr_delayed: f64,
     u_vgt_delayed: f64,
 ) -> (State, Signals, Memory) {
-    evaluate_traced(d, modes, faults, x, m, u, u_egr_delayed, u_vgt_delayed, &mut NoTrace)
+    evaluate_traced(d, modes, LoopSolve::of(modes), faults, x, m, u, u_egr_delayed, u_vgt_delayed, &mut NoTrace)
+}
+
+/// As [`evaluate_with`] with the cylinder loop converged by Newton's method (the ADAPTIVE
+/// solver's evaluation; `modes.converged_loop` is ignored): the same fixed point and stopping
+/// rule as `converged_loop`, reached in about 3 passes of T2–T7 instead of about 8.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn evaluate_newton(
+    d: &Derived,
+    modes: &Modes,
+    faults: &ActiveFaults,
+    x: &State,
+    m: &Memory,
+    u: &Inputs,
+    u_egr_delayed: f64,
+    u_vgt_delayed: f64,
+) -> (State, Signals, Memory) {
+    evaluate_traced(d, modes, LoopSolve::Newton, faults, x, m, u, u_egr_delayed, u_vgt_delayed, &mut NoTrace)
 }
 
 /// Cylinder flows, fuel and oxygen, C1–C6 of docs/plant-model.md#cylinder-flows (thesis 4.8–4.10).
@@ -400,15 +418,126 @@ pub(crate) fn cylinder_flows<T: Trace>(
     CylinderFlows { eta_vol, W_ei, W_f, W_eo, lambda_O, X_Oe: x_oe_raw.max(0.0) }
 }
 
+/// One pass of T2–T7 as [`cylinder_iteration`] (the same arithmetic, so the same bits) with
+/// the 2×2 Jacobian ∂(x_r, T_1)/∂(x_r_old, T_1_old) of the pass, obtained by differentiating
+/// T2–T7 of docs/plant-model.md#cylinder-out-temperature term by term (a saturated quantity has
+/// derivative 0). Returns the pass and the Jacobian [[∂x_r/∂x_r_old, ∂x_r/∂T_1_old],
+/// [∂T_1/∂x_r_old, ∂T_1/∂T_1_old]].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn cylinder_iteration_jac<T: Trace>(
+    d: &Derived,
+    pe_g: f64,
+    pe_1mg: f64,
+    w_f: f64,
+    w_ei: f64,
+    x_r_old: f64,
+    t_1_old: f64,
+    tr: &mut T,
+) -> (Cylinder, [[f64; 2]; 2]) {
+    let p = &d.params;
+    // T2 (value as in cylinder_iteration); ∂q_in/∂x_r_old = −a, ∂q_in/∂T_1_old = 0
+    let a = w_f * p.q_HV;
+    let wsum = w_f + w_ei;
+    let q_in = a * (1.0 - x_r_old) / wsum;
+    let dq_r = -a / wsum;
+    let t1_rho = t_1_old * d.rho;
+    // T3 x_p = 1 + q_in c / t1ρ with c = x_cv / c_va
+    let x_p = 1.0 + q_in * p.x_cv / (p.c_va * t1_rho);
+    let c3 = p.x_cv / p.c_va;
+    let inv_t1r = 1.0 / t1_rho;
+    let dxp_r = c3 * dq_r * inv_t1r;
+    let dxp_t = -(x_p - 1.0) / t_1_old;
+    let xp_g = x_p.powf(d.inv_ga);
+    // T4 T_e = K g B, g = x_p^(1/γ_a − 1), B = q_in k_e + t1ρ
+    let g = xp_g / x_p;
+    let b = q_in * d.te_k + t1_rho;
+    let k = p.eta_sc * pe_1mg * d.rc_1mg;
+    let t_e_raw = k * g * b;
+    tr.hit(6, t_e_raw > 1500.0);
+    let t_e = t_e_raw.min(1500.0);
+    let inv_xp = 1.0 / x_p;
+    let dg_fac = (d.inv_ga - 1.0) * g * inv_xp;
+    let (dte_r, dte_t) = if t_e_raw > 1500.0 {
+        (0.0, 0.0)
+    } else {
+        (k * (dg_fac * dxp_r * b + g * d.te_k * dq_r), k * (dg_fac * dxp_t * b + g * d.rho))
+    };
+    // T5 x_v = 1 + q_in (1 − x_cv) / D, D = c_pa (q_in x_cv / c_va + t1ρ)
+    let dd = p.c_pa * (q_in * p.x_cv / p.c_va + t1_rho);
+    let x_v = 1.0 + q_in * (1.0 - p.x_cv) / dd;
+    let inv_dd = 1.0 / dd;
+    let dd_r = p.c_pa * c3 * dq_r;
+    let dd_t = p.c_pa * d.rho;
+    let dxv_r = (1.0 - p.x_cv) * (dq_r * dd - q_in * dd_r) * inv_dd * inv_dd;
+    let dxv_t = (1.0 - p.x_cv) * (-q_in * dd_t) * inv_dd * inv_dd;
+    // T6 x_r = sat(Π_e^(1/γ_a) / (x_p^(1/γ_a) r_c x_v), 0, 1)
+    let x_r_raw = pe_g / (xp_g * p.r_c * x_v);
+    tr.hit(7, !(0.0..=1.0).contains(&x_r_raw));
+    let x_r = sat(x_r_raw, 0.0, 1.0);
+    let (dxr_r, dxr_t) = if (0.0..=1.0).contains(&x_r_raw) {
+        let inv_xv = 1.0 / x_v;
+        (
+            -x_r_raw * (d.inv_ga * dxp_r * inv_xp + dxv_r * inv_xv),
+            -x_r_raw * (d.inv_ga * dxp_t * inv_xp + dxv_t * inv_xv),
+        )
+    } else {
+        (0.0, 0.0)
+    };
+    // T7 T_1 = max(273, x_r T_e + (1 − x_r) T_im)
+    let t_1_raw = x_r * t_e + (1.0 - x_r) * p.T_im;
+    tr.hit(8, t_1_raw < 273.0);
+    let t_1 = t_1_raw.max(273.0);
+    let (dt1_r, dt1_t) = if t_1_raw < 273.0 {
+        (0.0, 0.0)
+    } else {
+        let de = t_e - p.T_im;
+        (dxr_r * de + x_r * dte_r, dxr_t * de + x_r * dte_t)
+    };
+    (Cylinder { t_e, x_r, t_1 }, [[dxr_r, dxr_t], [dt1_r, dt1_t]])
+}
+
+/// How the cylinder loop T2–T7 is evaluated (docs/plant-model.md#memory-semantics).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum LoopSolve {
+    /// One pass on the memory (Simulink semantics).
+    Memory,
+    /// Fixed-point iteration to convergence (the `converged_loop` option of the RK4 mode).
+    FixedPoint,
+    /// Newton's method on the fixed-point equation (ADAPTIVE): the same fixed point and
+    /// stopping rule as [`LoopSolve::FixedPoint`] in about 3 passes instead of about 8.
+    Newton,
+}
+
+impl LoopSolve {
+    /// The loop of the mode flags (RK4 paths).
+    #[inline(always)]
+    pub(crate) fn of(modes: &Modes) -> Self {
+        if modes.converged_loop { LoopSolve::FixedPoint } else { LoopSolve::Memory }
+    }
+}
+
+/// Most passes of the converged cylinder loop.
+const LOOP_MAX_PASSES: usize = 50;
+
 /// The cylinder-out temperature T1–T7 (docs/plant-model.md#cylinder-out-temperature): one
 /// delayed iteration of the Seliger-cycle loop on the memory `m` (Simulink memory semantics), or
 /// the loop iterated to convergence with `modes.converged_loop`
 /// (docs/plant-model.md#memory-semantics). Returns the new pass and the (x_r, T_1) it started
 /// from (the memory outputs).
+///
+/// With [`LoopSolve::Newton`] the fixed point z = G(z) of one pass G is found by Newton's
+/// method on G(z) − z = 0 (J. M. Ortega and W. C. Rheinboldt, *Iterative Solution of Nonlinear
+/// Equations in Several Variables*, 1970, §7.1, eq. (7.1.1)) with the exact 2×2 Jacobian of
+/// [`cylinder_iteration_jac`]; it stops by the same rule as the fixed-point iteration (one pass
+/// moves x_r by < 1e-12 and T_1 by < 1e-9 K) and returns that last pass, so both converge to
+/// the same fixed point. A singular or non-finite Newton update falls back to the plain
+/// fixed-point update; at most [`LOOP_MAX_PASSES`] passes either way.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn cylinder_out<T: Trace>(
     d: &Derived,
-    converged_loop: bool,
+    solve: LoopSolve,
     m: &Memory,
     p_im: f64,
     p_em: f64,
@@ -419,22 +548,50 @@ fn cylinder_out<T: Trace>(
     let pi_e = p_em / p_im;
     let pe_g = pi_e.powf(d.inv_ga); // Π_e^(1/γ_a)
     let pe_1mg = pi_e / pe_g; // Π_e^(1 − 1/γ_a)
-    if converged_loop {
-        // Iterate T2–T7 to |Δx_r| < 1e-12 and |ΔT_1| < 1e-9 K (≤ 50 iterations).
-        let (mut xr, mut t1) = (m.x_r, m.t_1);
-        let mut c = cylinder_iteration(d, pe_g, pe_1mg, f.W_f, f.W_ei, xr, t1, tr);
-        for _ in 1..50 {
-            if (c.x_r - xr).abs() < 1e-12 && (c.t_1 - t1).abs() < 1e-9 {
-                break;
+    match solve {
+        LoopSolve::FixedPoint => {
+            // Iterate T2–T7 to |Δx_r| < 1e-12 and |ΔT_1| < 1e-9 K (≤ 50 iterations).
+            let (mut xr, mut t1) = (m.x_r, m.t_1);
+            let mut c = cylinder_iteration(d, pe_g, pe_1mg, f.W_f, f.W_ei, xr, t1, tr);
+            for _ in 1..LOOP_MAX_PASSES {
+                if (c.x_r - xr).abs() < 1e-12 && (c.t_1 - t1).abs() < 1e-9 {
+                    break;
+                }
+                xr = c.x_r;
+                t1 = c.t_1;
+                c = cylinder_iteration(d, pe_g, pe_1mg, f.W_f, f.W_ei, xr, t1, tr);
             }
-            xr = c.x_r;
-            t1 = c.t_1;
-            c = cylinder_iteration(d, pe_g, pe_1mg, f.W_f, f.W_ei, xr, t1, tr);
+            (c, xr, t1)
         }
-        (c, xr, t1)
-    } else {
-        let c = cylinder_iteration(d, pe_g, pe_1mg, f.W_f, f.W_ei, m.x_r, m.t_1, tr);
-        (c, m.x_r, m.t_1)
+        LoopSolve::Newton => {
+            let (mut xr, mut t1) = (m.x_r, m.t_1);
+            let (mut c, mut j) = cylinder_iteration_jac(d, pe_g, pe_1mg, f.W_f, f.W_ei, xr, t1, tr);
+            for _ in 1..LOOP_MAX_PASSES {
+                let (r0, r1) = (c.x_r - xr, c.t_1 - t1);
+                if r0.abs() < 1e-12 && r1.abs() < 1e-9 {
+                    break;
+                }
+                // (J − I) δ = −(G(z) − z), by Cramer's rule.
+                let (a, b, cc, dd) = (j[0][0] - 1.0, j[0][1], j[1][0], j[1][1] - 1.0);
+                let det = a * dd - b * cc;
+                let dxr = (b * r1 - dd * r0) / det;
+                let dt1 = (cc * r0 - a * r1) / det;
+                let (nxr, nt1) = (xr + dxr, t1 + dt1);
+                if nxr.is_finite() && nt1.is_finite() && (0.0..=1.0).contains(&nxr) && nt1 >= 273.0 {
+                    xr = nxr;
+                    t1 = nt1;
+                } else {
+                    xr = c.x_r;
+                    t1 = c.t_1;
+                }
+                (c, j) = cylinder_iteration_jac(d, pe_g, pe_1mg, f.W_f, f.W_ei, xr, t1, tr);
+            }
+            (c, xr, t1)
+        }
+        LoopSolve::Memory => {
+            let c = cylinder_iteration(d, pe_g, pe_1mg, f.W_f, f.W_ei, m.x_r, m.t_1, tr);
+            (c, m.x_r, m.t_1)
+        }
     }
 }
 
@@ -757,6 +914,7 @@ fn state_derivatives<T: Trace>(
 pub(crate) fn evaluate_traced<T: Trace>(
     d: &Derived,
     modes: &Modes,
+    solve: LoopSolve,
     faults: &ActiveFaults,
     x: &State,
     m: &Memory,
@@ -773,7 +931,7 @@ pub(crate) fn evaluate_traced<T: Trace>(
     let (n_e, u_delta) = (u.n_e, u.u_delta);
 
     let cyl_flows = cylinder_flows(d, p_im, n_e, u_delta, x_oim, tr);
-    let (cyl, x_r_out, t_1_out) = cylinder_out(d, modes.converged_loop, m, p_im, p_em, &cyl_flows, tr);
+    let (cyl, x_r_out, t_1_out) = cylinder_out(d, solve, m, p_im, p_em, &cyl_flows, tr);
     let T_em = exhaust_pipe(d, cyl.t_e, cyl_flows.W_eo);
     let M_e = engine_torque(d, cyl_flows.lambda_O, u_delta, p_im, p_em, n_e, tr);
 
@@ -1259,7 +1417,8 @@ mod tests {
         let mut all = [false; 35];
         for (i, (dd, modes, x, m, u, rows)) in cases.iter().enumerate() {
             let mut h = Hits([false; 35]);
-            let (dx, s, mn) = evaluate_traced(dd, modes, &ActiveFaults::NONE, x, m, u, 50.0, 50.0, &mut h);
+            let (dx, s, mn) =
+                evaluate_traced(dd, modes, LoopSolve::of(modes), &ActiveFaults::NONE, x, m, u, 50.0, 50.0, &mut h);
             assert!(
                 dx.is_finite() && mn.x_r.is_finite() && mn.t_1.is_finite() && s.M_e.is_finite(),
                 "case {i}: {dx:?} {mn:?} {s:?}"
@@ -1312,6 +1471,82 @@ mod tests {
             0.0,
         );
         assert!(dx_a.x_oim > 0.0);
+    }
+
+    /// Counts the passes of the cylinder loop (each pass reports row 6 once).
+    struct Passes(usize);
+
+    impl Trace for Passes {
+        fn hit(&mut self, row: usize, _active: bool) {
+            if row == 6 {
+                self.0 += 1;
+            }
+        }
+    }
+
+    /// The Jacobian of one pass (T2–T7) agrees with central differences of the pass, and its
+    /// values are those of `cylinder_iteration`, bit for bit.
+    #[test]
+    fn cylinder_pass_jacobian_matches_differences() {
+        let p = Params::default();
+        let d = Derived::new(&p);
+        for (x, u) in envelope_points(200) {
+            let f = submodels::cylinder_flows(&d, x.p_im, u.n_e, u.u_delta, x.x_oim);
+            let pi_e = x.p_em / x.p_im;
+            let pe_g = pi_e.powf(d.inv_ga);
+            let pe_1mg = pi_e / pe_g;
+            let (xr, t1) = (0.04, 330.0);
+            let g = |xr: f64, t1: f64| cylinder_iteration(&d, pe_g, pe_1mg, f.W_f, f.W_ei, xr, t1, &mut NoTrace);
+            let (c, j) = cylinder_iteration_jac(&d, pe_g, pe_1mg, f.W_f, f.W_ei, xr, t1, &mut NoTrace);
+            let c0 = g(xr, t1);
+            assert_eq!((c.t_e, c.x_r, c.t_1), (c0.t_e, c0.x_r, c0.t_1));
+            let (er, et) = (1e-6, 1e-3);
+            let (a, b) = (g(xr + er, t1), g(xr - er, t1));
+            let (e, h) = (g(xr, t1 + et), g(xr, t1 - et));
+            let fd = [
+                [(a.x_r - b.x_r) / (2.0 * er), (e.x_r - h.x_r) / (2.0 * et)],
+                [(a.t_1 - b.t_1) / (2.0 * er), (e.t_1 - h.t_1) / (2.0 * et)],
+            ];
+            for i in 0..2 {
+                for k in 0..2 {
+                    let scale = fd[i][k].abs().max(if i == 0 { 1e-6 } else { 1e-3 });
+                    assert!((j[i][k] - fd[i][k]).abs() < 1e-5 * scale, "∂[{i}][{k}]: {} vs {}", j[i][k], fd[i][k]);
+                }
+            }
+        }
+    }
+
+    /// Newton's method on the cylinder loop reaches the fixed point of the fixed-point
+    /// iteration (the `converged_loop` option) over the envelope, from the default memory and
+    /// from a warm start, in at most 4 passes where the fixed-point iteration needs more.
+    #[test]
+    fn newton_loop_reaches_the_same_fixed_point_in_fewer_passes() {
+        let p = Params::default();
+        let d = Derived::new(&p);
+        let on = Modes { converged_loop: true, ..Modes::default() };
+        let (mut n_fp, mut n_nt, mut worst_nt) = (0, 0, 0);
+        for (x, u) in envelope_points(300) {
+            for m in [Memory::initial(&p), Memory { x_r: 0.03, t_1: 320.0 }] {
+                let run = |solve: LoopSolve| {
+                    let mut tr = Passes(0);
+                    let r = evaluate_traced(&d, &on, solve, &ActiveFaults::NONE, &x, &m, &u, 50.0, 50.0, &mut tr);
+                    (r, tr.0)
+                };
+                let ((dxa, sa, ma), na) = run(LoopSolve::FixedPoint);
+                let ((dxb, sb, mb), nb) = run(LoopSolve::Newton);
+                assert!((ma.x_r - mb.x_r).abs() < 2e-12 && (ma.t_1 - mb.t_1).abs() < 2e-9, "{ma:?} vs {mb:?}");
+                assert!((sa.T_e - sb.T_e).abs() < 1e-8 * sa.T_e, "{} vs {}", sa.T_e, sb.T_e);
+                for (a, b) in dxa.to_array().iter().zip(dxb.to_array()) {
+                    assert!((a - b).abs() <= 1e-9 * a.abs().max(1e-6), "{a} vs {b}");
+                }
+                n_fp += na;
+                n_nt += nb;
+                worst_nt = worst_nt.max(nb);
+            }
+        }
+        eprintln!("passes: fixed point {n_fp}, Newton {n_nt} (worst {worst_nt}) over 600 evaluations");
+        assert!(worst_nt <= 4, "Newton needed {worst_nt} passes");
+        assert!(2 * n_nt < n_fp, "Newton {n_nt} passes vs fixed point {n_fp}");
     }
 
     #[test]

@@ -9,7 +9,9 @@ use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 use crate::delay::TransportDelay;
-use crate::dynamics::{Derived, INPUT_LIMITS, INPUT_NAMES, Inputs, Memory, Modes, Signals, evaluate_with};
+use crate::dynamics::{
+    Derived, INPUT_LIMITS, INPUT_NAMES, Inputs, Memory, Modes, Signals, evaluate_newton, evaluate_with,
+};
 use crate::faults::{ActiveFaults, Faults};
 use crate::integrator::rk4_step_from_k1;
 use crate::params::Params;
@@ -773,7 +775,11 @@ impl Plant {
         let te = self.t + self.time_tol(self.t);
         let u = self.inputs.saturated();
         let af = self.active_faults(te, &u);
-        let (dx, s, _) = evaluate_with(
+        let eval = match self.solver {
+            SolverKind::Rk4 => evaluate_with,
+            SolverKind::Adaptive => evaluate_newton,
+        };
+        let (dx, s, _) = eval(
             &self.model,
             &self.eval_modes(),
             &af,
@@ -842,7 +848,7 @@ fn adaptive_segment(
     rejects: &mut u64,
 ) -> Result<(), String> {
     let eval = |v: &Vec8, m: &Memory| {
-        evaluate_with(seg.model, &seg.modes, &seg.af, &State::from_vector(v), m, &seg.u, seg.ud_egr, seg.ud_vgt)
+        evaluate_newton(seg.model, &seg.modes, &seg.af, &State::from_vector(v), m, &seg.u, seg.ud_egr, seg.ud_vgt)
     };
     loop {
         let rem = seg_end - *t;

@@ -11,7 +11,11 @@
 //! Being a W-method, its order does not depend on W being the exact Jacobian (Hairer & Wanner
 //! II, §IV.7, "W-methods"), so one finite-difference Jacobian ([`fd_jacobian`]) is reused over
 //! many steps and refreshed only when a step is rejected with an old one or after
-//! [`JAC_MAX_AGE`] accepted steps. Step sizes follow the standard controller of Hairer &
+//! [`JAC_MAX_AGE`] accepted steps. For the same reason the LU factors of I − γ h₀ W are reused
+//! for a step of size h within [`LU_REUSE`] of h₀: that step is the W-method with the matrix
+//! (h₀/h)·W, i.e. (I − γ h₀ W) k_i = h f(·) + h₀ W Σ γ_ij k_j, so a step whose size differs
+//! from the last one only in its last bits, or by a few per cent (as the steps that end at a
+//! delay breakpoint do), costs no new factorization. Step sizes follow the standard controller of Hairer &
 //! Wanner II, §IV.8, eq. (8.21) without the predictive part: h₊ = h · min(6, max(0.2,
 //! 0.9 · err^(−1/3))), err the weighted RMS norm of II §IV.8 (8.20-like, with
 //! sc_i = atol_i + rtol · max(|x_i|, |x₊_i|)).
@@ -62,6 +66,11 @@ const B: [f64; 4] = [2.421_238_070_609_534_6e-1, -1.223_250_583_904_514_7, 1.545
 /// Embedded weights b̂_i (order 2).
 const B_HAT: [f64; 4] = [3.781_090_314_581_936_9e-1, -9.604_229_221_242_317_8e-2, 5.0e-1, 2.179_332_607_542_295e-1];
 
+/// Largest relative difference |h/h₀ − 1| of a step size h from the size h₀ the LU factors were
+/// computed for at which they are reused (the matrix then is (h₀/h)·W; the method stays
+/// A-stable for factors in [0.7, 2], and at 1 ± 0.05 the damping of infinitely stiff modes is
+/// |R(∞)| < 0.1, computed from the tableau).
+pub const LU_REUSE: f64 = 0.05;
 /// Accepted steps after which the Jacobian is recomputed even without a rejection.
 pub const JAC_MAX_AGE: u32 = 100;
 /// Largest step of the adaptive solver [s].
@@ -119,15 +128,19 @@ pub struct WState {
     jac_valid: bool,
     /// Accepted steps since W was computed.
     jac_age: u32,
-    /// LU of (I − γ h W) for the h it was computed for (a cache, rebuilt from `jac` and h
-    /// after a restore: the same bits).
+    /// The step size h₀ of the LU factors in use (0: none). Part of the state, since it
+    /// enters the steps that reuse the factors.
+    #[serde(default)]
+    lu_h: f64,
+    /// LU of (I − γ h₀ W) (a cache, rebuilt from `jac` and `lu_h` after a restore: the same
+    /// bits).
     #[serde(skip)]
-    lu: Option<(f64, LU<f64, nalgebra::Const<N_STATES>, nalgebra::Const<N_STATES>>)>,
+    lu: Option<LU<f64, nalgebra::Const<N_STATES>, nalgebra::Const<N_STATES>>>,
 }
 
 impl Default for WState {
     fn default() -> Self {
-        WState { h: 0.0, jac: [[0.0; N_STATES]; N_STATES], jac_valid: false, jac_age: 0, lu: None }
+        WState { h: 0.0, jac: [[0.0; N_STATES]; N_STATES], jac_valid: false, jac_age: 0, lu_h: 0.0, lu: None }
     }
 }
 
@@ -144,6 +157,9 @@ impl WState {
         }
         if self.jac.iter().flatten().any(|v| !v.is_finite()) {
             return Err("adaptive solver Jacobian is not finite".to_string());
+        }
+        if !(self.lu_h.is_finite() && (0.0..=H_CAP).contains(&self.lu_h)) {
+            return Err(format!("adaptive solver LU step {} is not in [0, {H_CAP}] s", self.lu_h));
         }
         if self.jac_age > JAC_MAX_AGE {
             return Err(format!("adaptive solver Jacobian age {} is above {JAC_MAX_AGE}", self.jac_age));
@@ -172,12 +188,14 @@ impl WState {
         }
         self.jac_valid = true;
         self.jac_age = 0;
+        self.lu_h = 0.0;
         self.lu = None;
     }
 
     /// Marks W as out of date.
     pub fn invalidate_jacobian(&mut self) {
         self.jac_valid = false;
+        self.lu_h = 0.0;
         self.lu = None;
     }
 
@@ -192,18 +210,26 @@ impl WState {
 
     /// One ROS34PW2 step of size `h` from `x` with f(x) = `fx` already known. Returns the new
     /// state and the error estimate, or `None` if I − γhW is singular. `f` is called 3 times.
+    /// The LU factors of the last step are reused if its size is within [`LU_REUSE`] of `h`.
     pub fn step(&mut self, f: &mut impl FnMut(&Vec8) -> Vec8, x: &Vec8, fx: &Vec8, h: f64) -> Option<(Vec8, Vec8)> {
         let w = self.w();
-        if self.lu.as_ref().is_none_or(|(hl, _)| *hl != h) {
-            let m = Mat8::identity() - w * (GAMMA * h);
+        let reuse = self.lu_h > 0.0 && (h / self.lu_h - 1.0).abs() <= LU_REUSE;
+        if !reuse {
+            self.lu_h = h;
+            self.lu = None;
+        }
+        if self.lu.is_none() {
+            // New factors, or the factors of `lu_h` rebuilt after a restore (the same bits).
+            let m = Mat8::identity() - w * (GAMMA * self.lu_h);
             let lu = LU::new(m);
             if !lu.is_invertible() {
-                self.lu = None;
+                self.lu_h = 0.0;
                 return None;
             }
-            self.lu = Some((h, lu));
+            self.lu = Some(lu);
         }
-        let lu = &self.lu.as_ref()?.1;
+        let h0 = self.lu_h;
+        let lu = self.lu.as_ref()?;
         let mut k = [Vec8::zeros(); 4];
         for i in 0..4 {
             let mut xs = *x;
@@ -213,7 +239,7 @@ impl WState {
                 gs += k[j] * GAMMA_IJ[i][j];
             }
             let fi = if i == 0 { *fx } else { f(&xs) };
-            let mut rhs = (fi + w * gs) * h;
+            let mut rhs = fi * h + (w * gs) * h0;
             if !lu.solve_mut(&mut rhs) {
                 return None;
             }
@@ -343,6 +369,34 @@ mod tests {
         let gy = g(&y);
         let (yn, _) = ws.step(&mut g, &y, &gy, 1.0).unwrap();
         assert!(yn.amax() < 1e-5, "{yn}");
+    }
+
+    /// A step within [`LU_REUSE`] of the factorized size reuses the factors and is the
+    /// W-method step with the matrix (h₀/h)·W; a step further away factorizes anew. A
+    /// restored state (factors not serialized) rebuilds the same factors: the same bits.
+    #[test]
+    fn lu_reuse_is_the_w_method_with_a_scaled_matrix() {
+        let a = Mat8::from_fn(|i, j| if i == j { -50.0 * (i as f64 + 1.0) } else { 0.3 * (i as f64 - j as f64) });
+        let mut g = |v: &Vec8| a * *v + Vec8::from_fn(|i, _| (v[i] * 0.1).sin());
+        let x = Vec8::from_fn(|i, _| 1.0 + 0.1 * i as f64);
+        let gx = g(&x);
+        let (h0, h) = (1e-2, 1.03e-2);
+        let mut ws = WState::default();
+        ws.set_jacobian(&a);
+        ws.step(&mut g, &x, &gx, h0).unwrap();
+        assert_eq!(ws.lu_h, h0);
+        let restored: WState = serde_json::from_str(&serde_json::to_string(&ws).unwrap()).unwrap();
+        assert!(restored.lu.is_none() && restored.lu_h == h0);
+        let (xa, ea) = ws.step(&mut g, &x, &gx, h).unwrap();
+        assert_eq!(ws.lu_h, h0, "factors of h0 reused");
+        let mut restored = restored;
+        assert_eq!(restored.step(&mut g, &x, &gx, h).unwrap(), (xa, ea));
+        let mut scaled = WState::default();
+        scaled.set_jacobian(&(a * (h0 / h)));
+        let (xb, eb) = scaled.step(&mut g, &x, &gx, h).unwrap();
+        assert!((xa - xb).amax() < 1e-13 && (ea - eb).amax() < 1e-13, "{} {}", (xa - xb).amax(), (ea - eb).amax());
+        ws.step(&mut g, &x, &gx, 1.2e-2).unwrap();
+        assert_eq!(ws.lu_h, 1.2e-2, "a 20 % larger step factorizes anew");
     }
 
     #[test]
