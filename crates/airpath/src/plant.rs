@@ -5,6 +5,8 @@
 //! [`Plant::do_step`] never allocates in steady use (the delay histories have reserved
 //! capacity; errors allocate their message only on the error path).
 
+use std::cell::Cell;
+
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
@@ -124,6 +126,92 @@ pub struct Plant {
     /// usage error.
     #[serde(skip)]
     discarded: bool,
+    /// The last evaluation at a communication point ([`Plant::outputs`] and the other
+    /// read-outs), keyed by the bits of everything it depends on: reused by the other
+    /// read-outs of the same point and by the first stage of the next `do_step` when the
+    /// inputs did not change. A cache: a hit returns the bits a new evaluation would.
+    #[serde(skip)]
+    memo: Cell<Option<EvalMemo>>,
+}
+
+/// The bits of the arguments of one evaluation besides the parameter-derived constants (see
+/// [`eval_key`]).
+type EvalKey = [u64; 25];
+
+/// One memoized evaluation.
+#[derive(Clone, Copy, Debug)]
+struct EvalMemo {
+    /// [`eval_key`] of all the results.
+    key: EvalKey,
+    /// [`eval_key`] of ẋ and m_next only.
+    key_dyn: EvalKey,
+    dx: State,
+    s: Signals,
+    m_next: Memory,
+}
+
+/// The bits of (solver, modes, faults, x, m, u, delayed commands): two evaluations with the same
+/// key and the same [`Derived`] constants give the same bits. With `dynamics_only`, the key of
+/// ẋ and m_next alone: the saturated commands u_egr, u_vgt then count only where they act
+/// without a lag (actuator dynamics off); with the dynamics on they reach ẋ only through the
+/// delayed commands (docs/plant-model.md#right-hand-side, E1 and V1).
+#[allow(clippy::too_many_arguments)]
+fn eval_key(
+    dynamics_only: bool,
+    solver: SolverKind,
+    modes: &Modes,
+    af: &ActiveFaults,
+    x: &State,
+    m: &Memory,
+    u: &Inputs,
+    ud_egr: f64,
+    ud_vgt: f64,
+) -> EvalKey {
+    let mut k = [0u64; 25];
+    let xa = x.to_array();
+    for i in 0..N_STATES {
+        k[i] = xa[i].to_bits();
+    }
+    let ua = u.to_array();
+    for i in 0..4 {
+        k[8 + i] = ua[i].to_bits();
+    }
+    if dynamics_only {
+        if modes.egr_actuator_dynamics {
+            k[10] = 0;
+        }
+        if modes.vgt_actuator_dynamics {
+            k[11] = 0;
+        }
+        k[24] = 1;
+    }
+    let opt = |v: Option<f64>| v.map_or((0, 0), |v| (1, v.to_bits()));
+    let (es, ev) = opt(af.egr_stuck);
+    let (vs, vv) = opt(af.vgt_stuck);
+    let flags = (modes.egr_actuator_dynamics as u64)
+        | ((modes.vgt_actuator_dynamics as u64) << 1)
+        | ((modes.converged_loop as u64) << 2)
+        | ((af.egr_frozen as u64) << 3)
+        | ((af.vgt_frozen as u64) << 4)
+        | (es << 5)
+        | (vs << 6)
+        | (((solver == SolverKind::Adaptive) as u64) << 7);
+    let rest = [
+        m.x_r.to_bits(),
+        m.t_1.to_bits(),
+        ud_egr.to_bits(),
+        ud_vgt.to_bits(),
+        af.egr_factor.to_bits(),
+        af.vgt_factor.to_bits(),
+        af.egr_leak.to_bits(),
+        af.egr_offset.to_bits(),
+        af.vgt_offset.to_bits(),
+        ev,
+        vv,
+        flags,
+    ];
+    k[12..24].copy_from_slice(&rest);
+    k
 }
 
 fn default_rel_tol() -> f64 {
@@ -162,7 +250,8 @@ impl Default for Plant {
 }
 
 /// One RK4 step of size `h` with the memory held over all stages (docs/plant-model.md#memory-semantics). Returns the new
-/// (unclamped) state, m_next and k1 = ẋ at the step start.
+/// (unclamped) state, m_next and k1 = ẋ at the step start. `start`: the evaluation at the step
+/// start (k1, m_next) if it is already known (memoized; the same bits).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn rk4_memory_step(
@@ -175,9 +264,13 @@ fn rk4_memory_step(
     ud_egr: f64,
     ud_vgt: f64,
     h: f64,
+    start: Option<(State, Memory)>,
 ) -> (State, Memory, State) {
     // §3.1 step 1: evaluate at the step start with m_k; this gives m_next.
-    let (k1, _, m_next) = evaluate_with(d, modes, af, x, m, u, ud_egr, ud_vgt);
+    let (k1, m_next) = start.unwrap_or_else(|| {
+        let (k1, _, m_next) = evaluate_with(d, modes, af, x, m, u, ud_egr, ud_vgt);
+        (k1, m_next)
+    });
     // §3.1 step 2: all further stages with the same m_k.
     let f = |v: &SVector<f64, N_STATES>| {
         evaluate_with(d, modes, af, &State::from_vector(v), m, u, ud_egr, ud_vgt).0.to_vector()
@@ -218,6 +311,7 @@ impl Plant {
             evals: 0,
             rejects: 0,
             discarded: false,
+            memo: Cell::new(None),
         }
     }
 
@@ -257,7 +351,9 @@ impl Plant {
     }
 
     /// Right-hand-side evaluations made by `do_step` since `initialize`: counted by the
-    /// ADAPTIVE solver (stages and Jacobians), 4 per internal step for RK4.
+    /// ADAPTIVE solver (stages and Jacobians; a first stage taken from the memoized read-out
+    /// of the communication point is not counted), 4 per internal step for RK4 (the first
+    /// stage counted even when it is the memoized read-out).
     pub fn rhs_evaluations(&self) -> u64 {
         match self.solver {
             SolverKind::Rk4 => 4 * self.steps,
@@ -355,6 +451,7 @@ impl Plant {
         let active = self.model.params.clone();
         active.validate()?;
         self.model = Derived::new(&active);
+        self.memo.set(None);
         if !self.t.is_finite() {
             return Err(format!("plant time {} is not finite", self.t));
         }
@@ -411,6 +508,7 @@ impl Plant {
             }
         }
         self.model = Derived::new(&self.params);
+        self.memo.set(None);
         self.input_error = None;
         self.egr_stuck_cmd = None;
         self.vgt_stuck_cmd = None;
@@ -504,7 +602,7 @@ impl Plant {
         let mut n: u64 = 0;
         loop {
             let (xn, m_next, k1) =
-                rk4_memory_step(&self.model, &self.modes, &ActiveFaults::NONE, &x, &m, u, u.u_egr, u.u_vgt, h);
+                rk4_memory_step(&self.model, &self.modes, &ActiveFaults::NONE, &x, &m, u, u.u_egr, u.u_vgt, h, None);
             let residual = k1.scaled_max_abs();
             let converged = residual < STEADY_STATE_TOL;
             if converged || n >= max_steps || !residual.is_finite() {
@@ -613,6 +711,7 @@ impl Plant {
         let h = self.h_max;
         let mut seg_start = self.t;
         let mut k: u64 = 0;
+        let steps_at_entry = self.steps;
         loop {
             let t = self.t;
             let tol = self.time_tol(t);
@@ -638,8 +737,14 @@ impl Plant {
             let af = self.active_faults(te, &u);
             let ud_egr = self.egr_delay.value_at(te);
             let ud_vgt = self.vgt_delay.value_at(te);
+            // The first stage of the first step may be the memoized read-out evaluation.
+            let start = if self.steps == steps_at_entry {
+                self.memo_hit(&eval_key(true, self.solver, &self.modes, &af, &self.x, &self.m, &u, ud_egr, ud_vgt))
+            } else {
+                None
+            };
             let (xn, m_next, _) =
-                rk4_memory_step(&self.model, &self.modes, &af, &self.x, &self.m, &u, ud_egr, ud_vgt, target - t);
+                rk4_memory_step(&self.model, &self.modes, &af, &self.x, &self.m, &u, ud_egr, ud_vgt, target - t, start);
             if let Some((name, v)) = xn.first_non_finite() {
                 return Err(format!("do_step: state {name} became {v} in the step from t = {t} s"));
             }
@@ -715,6 +820,7 @@ impl Plant {
         let lim = self.model.limits;
         let upper =
             [lim.hi[0], lim.hi[1], lim.hi[2], lim.hi[3], lim.hi[4], f64::INFINITY, f64::INFINITY, f64::INFINITY];
+        let t_start = self.t;
         loop {
             let t = self.t;
             let tol_t = self.time_tol(t);
@@ -739,6 +845,22 @@ impl Plant {
                 tol,
                 upper,
             };
+            // The first stage of the first step may be the memoized read-out evaluation.
+            let first = if t == t_start {
+                self.memo_hit(&eval_key(
+                    true,
+                    self.solver,
+                    &seg.modes,
+                    &seg.af,
+                    &self.x,
+                    &self.m,
+                    u,
+                    seg.ud_egr,
+                    seg.ud_vgt,
+                ))
+            } else {
+                None
+            };
             let mut x = self.x.to_vector();
             let mut m = self.m;
             let mut tt = t;
@@ -746,6 +868,7 @@ impl Plant {
             let mut evals = 0u64;
             let r = adaptive_segment(
                 &seg,
+                first,
                 &mut self.ws,
                 &mut x,
                 &mut m,
@@ -770,26 +893,33 @@ impl Plant {
     }
 
     /// The §2 evaluation at (t, x, m) with the current saturated inputs and active faults, no
-    /// sensor biases: (ẋ, true signals).
-    fn evaluate_now(&self) -> (State, Signals) {
+    /// sensor biases: (ẋ, true signals, m_next), memoized (see the field `memo`).
+    fn evaluate_now(&self) -> (State, Signals, Memory) {
         let te = self.t + self.time_tol(self.t);
         let u = self.inputs.saturated();
         let af = self.active_faults(te, &u);
+        let modes = self.eval_modes();
+        let (ud_egr, ud_vgt) = (self.egr_delay.value_at(te), self.vgt_delay.value_at(te));
+        let key = eval_key(false, self.solver, &modes, &af, &self.x, &self.m, &u, ud_egr, ud_vgt);
+        if let Some(e) = self.memo.get()
+            && e.key == key
+        {
+            return (e.dx, e.s, e.m_next);
+        }
+        let key_dyn = eval_key(true, self.solver, &modes, &af, &self.x, &self.m, &u, ud_egr, ud_vgt);
         let eval = match self.solver {
             SolverKind::Rk4 => evaluate_with,
             SolverKind::Adaptive => evaluate_newton,
         };
-        let (dx, s, _) = eval(
-            &self.model,
-            &self.eval_modes(),
-            &af,
-            &self.x,
-            &self.m,
-            &u,
-            self.egr_delay.value_at(te),
-            self.vgt_delay.value_at(te),
-        );
-        (dx, s)
+        let (dx, s, m_next) = eval(&self.model, &modes, &af, &self.x, &self.m, &u, ud_egr, ud_vgt);
+        self.memo.set(Some(EvalMemo { key, key_dyn, dx, s, m_next }));
+        (dx, s, m_next)
+    }
+
+    /// ẋ and m_next of the memoized evaluation if they are those of the key `key_dyn`
+    /// ([`eval_key`] with `dynamics_only`).
+    fn memo_hit(&self, key_dyn: &EvalKey) -> Option<(State, Memory)> {
+        self.memo.get().filter(|e| e.key_dyn == *key_dyn).map(|e| (e.dx, e.m_next))
     }
 
     /// True signals at the current time (no sensor biases).
@@ -836,6 +966,7 @@ impl Plant {
 #[allow(clippy::too_many_arguments)]
 fn adaptive_segment(
     seg: &Segment,
+    mut first: Option<(State, Memory)>,
     ws: &mut WState,
     x: &mut Vec8,
     m: &mut Memory,
@@ -856,8 +987,11 @@ fn adaptive_segment(
             *t = seg_end;
             return Ok(());
         }
-        let (fx, _, m_next) = eval(x, m);
-        *evals += 1;
+        let (fx, m_next) = first.take().unwrap_or_else(|| {
+            *evals += 1;
+            let (fx, _, m_next) = eval(x, m);
+            (fx, m_next)
+        });
         let fx = fx.to_vector();
         if fx.iter().any(|v| !v.is_finite()) {
             return Err(format!("ADAPTIVE: non-finite derivative at t = {t} s"));
@@ -1448,6 +1582,74 @@ mod tests {
         assert_eq!(back.state(), pl.state());
         assert_eq!(back.memory(), pl.memory());
         assert_eq!(back.outputs(), pl.outputs());
+    }
+
+    /// Reading the outputs between steps memoizes the evaluation at the communication point,
+    /// and the next step reuses it as its first stage when the inputs that reach ẋ did not
+    /// change: the same bits as without reading, one evaluation less per step (both solvers;
+    /// the VGT command changes at every step, which with the actuator dynamics on reaches ẋ
+    /// only through the delay).
+    #[test]
+    fn memoized_read_out_is_reused_by_the_next_step_with_the_same_bits() {
+        for solver in [SolverKind::Rk4, SolverKind::Adaptive] {
+            let mut read = Plant { solver, ..Plant::new() };
+            read.initialize(0.0).unwrap();
+            let mut quiet = read.clone();
+            for k in 0..200 {
+                // A master's order: read the outputs, set the inputs, step.
+                let _ = read.outputs();
+                let v = inputs(1500.0, 110.0, 80.0, 60.0 + 0.05 * k as f64);
+                read.set_inputs(v);
+                quiet.set_inputs(v);
+                read.do_step(DT).unwrap();
+                quiet.do_step(DT).unwrap();
+                assert_eq!(read.state(), quiet.state(), "{solver:?} step {k}");
+            }
+            assert_eq!(read.memory(), quiet.memory());
+            let (a, b) = (read.rhs_evaluations(), quiet.rhs_evaluations());
+            if solver == SolverKind::Adaptive {
+                assert_eq!(a + 200, b, "{solver:?}: {a} vs {b} evaluations");
+            }
+        }
+    }
+
+    /// The memo never serves a stale evaluation: a change of the inputs, the faults or the
+    /// modes written straight into the public fields is seen by the next read-out, and every
+    /// read-out equals a fresh evaluation of a copy without memo, bit for bit.
+    #[test]
+    fn memoized_read_out_is_never_stale() {
+        for solver in [SolverKind::Rk4, SolverKind::Adaptive] {
+            let mut pl = Plant { solver, ..Plant::new() };
+            pl.initialize(0.0).unwrap();
+            for _ in 0..50 {
+                pl.do_step(DT).unwrap();
+            }
+            let fresh = |pl: &Plant| {
+                let c = pl.clone();
+                c.memo.set(None);
+                (c.outputs(), c.derivatives())
+            };
+            let check = |pl: &Plant| {
+                let (s, dx) = (pl.outputs(), pl.derivatives());
+                let (s2, dx2) = fresh(pl);
+                assert_eq!(format!("{s:?} {dx:?}"), format!("{s2:?} {dx2:?}"), "{solver:?}");
+                s
+            };
+            let s0 = check(&pl);
+            pl.inputs.u_delta = 130.0;
+            let s1 = check(&pl);
+            assert_ne!(s1.M_e, s0.M_e);
+            pl.faults.egr_flow = 0.2;
+            pl.faults.egr_flow_time = 0.0;
+            let s2 = check(&pl);
+            assert_ne!(s2.W_egr, s1.W_egr);
+            pl.inputs.u_egr = 30.0;
+            let s3 = check(&pl);
+            assert_eq!((s3.u_egr, s3.u_egr_act), (30.0, s2.u_egr_act));
+            pl.modes.egr_actuator_dynamics = false;
+            let s4 = check(&pl);
+            assert_eq!(s4.u_egr_act, 30.0);
+        }
     }
 
     #[test]

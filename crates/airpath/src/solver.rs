@@ -20,12 +20,18 @@
 //! 0.9 · err^(−1/3))), err the weighted RMS norm of II §IV.8 (8.20-like, with
 //! sc_i = atol_i + rtol · max(|x_i|, |x₊_i|)).
 //!
-//! Everything here is allocation-free (nalgebra fixed-size matrices on the stack).
+//! The stages are computed in the transformed variables u_i = Σ_{j≤i} γ_ij k_j of Hairer &
+//! Wanner II, §IV.7, eq. (7.4'), which need no product with W: with Γ = (γ_ij) (diagonal γ),
+//! (a_ij) = (α_ij) Γ⁻¹, (c_ij) = diag(1/γ) − Γ⁻¹ and m = b Γ⁻¹,
+//!
+//! (I − γ h W) u_i = γ h f(x + Σ_{j<i} a_ij u_j) + γ Σ_{j<i} c_ij u_j,  x₊ = x + Σ m_j u_j.
+//!
+//! Everything here is allocation-free (fixed-size arrays and nalgebra vectors on the stack).
 
 // The tableau is written with the digits published by Rang & Angermann.
 #![allow(clippy::excessive_precision)]
 
-use nalgebra::{SMatrix, SVector, linalg::LU};
+use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 use crate::state::{N_STATES, STEADY_STATE_SCALE};
@@ -65,6 +71,140 @@ const GAMMA_IJ: [[f64; 3]; 4] = [
 const B: [f64; 4] = [2.421_238_070_609_534_6e-1, -1.223_250_583_904_514_7, 1.545_260_255_335_102, GAMMA];
 /// Embedded weights b̂_i (order 2).
 const B_HAT: [f64; 4] = [3.781_090_314_581_936_9e-1, -9.604_229_221_242_317_8e-2, 5.0e-1, 2.179_332_607_542_295e-1];
+
+/// Γ⁻¹ of the lower triangular Γ = (γ_ij) with diagonal γ (forward substitution).
+const fn gamma_inverse() -> [[f64; 4]; 4] {
+    let mut g = [[0.0; 4]; 4];
+    let mut i = 0;
+    while i < 4 {
+        g[i][i] = 1.0 / GAMMA;
+        let mut j = 0;
+        while j < i {
+            // (Γ Γ⁻¹)_ij = 0: γ (Γ⁻¹)_ij = −Σ_{j≤l<i} γ_il (Γ⁻¹)_lj
+            let mut acc = 0.0;
+            let mut l = j;
+            while l < i {
+                acc += GAMMA_IJ[i][l] * g[l][j];
+                l += 1;
+            }
+            g[i][j] = -acc / GAMMA;
+            j += 1;
+        }
+        i += 1;
+    }
+    g
+}
+
+/// The coefficients of the transformed stages (module documentation): (a_ij, c_ij, m_j, m_j −
+/// m̂_j).
+struct Transformed {
+    a: [[f64; 4]; 4],
+    c: [[f64; 4]; 4],
+    m: [f64; 4],
+    e: [f64; 4],
+}
+
+const fn transformed() -> Transformed {
+    let gi = gamma_inverse();
+    let mut t = Transformed { a: [[0.0; 4]; 4], c: [[0.0; 4]; 4], m: [0.0; 4], e: [0.0; 4] };
+    let mut i = 0;
+    while i < 4 {
+        let mut j = 0;
+        while j < 4 {
+            let mut acc = 0.0;
+            let mut l = 0;
+            while l < 3 {
+                acc += ALPHA[i][l] * gi[l][j];
+                l += 1;
+            }
+            t.a[i][j] = acc;
+            t.c[i][j] = if i == j { 1.0 / GAMMA - gi[i][j] } else { -gi[i][j] };
+            j += 1;
+        }
+        let mut acc = 0.0;
+        let mut acc_hat = 0.0;
+        let mut l = 0;
+        while l < 4 {
+            acc += B[l] * gi[l][i];
+            acc_hat += B_HAT[l] * gi[l][i];
+            l += 1;
+        }
+        t.m[i] = acc;
+        t.e[i] = acc - acc_hat;
+        i += 1;
+    }
+    t
+}
+
+/// The coefficients of the transformed stages, computed once at compile time.
+const TR: Transformed = transformed();
+
+/// LU factors with partial pivoting of an 8×8 matrix (G. H. Golub and C. F. Van Loan, *Matrix
+/// Computations*, 4th ed., 2013, Algorithm 3.4.1, "Gaussian elimination with partial
+/// pivoting"), for the stage solves.
+#[derive(Clone, Copy, Debug)]
+struct Lu8 {
+    /// L (unit lower, below the diagonal) and U (on and above it), row-major, rows swapped.
+    a: [[f64; N_STATES]; N_STATES],
+    /// 1 / U_ii.
+    inv_diag: [f64; N_STATES],
+    /// Row k was swapped with row piv[k] at elimination step k.
+    piv: [usize; N_STATES],
+}
+
+impl Lu8 {
+    /// Factors `a`; `None` if a pivot is zero or a factor is not finite.
+    #[allow(clippy::needless_range_loop)]
+    fn new(mut a: [[f64; N_STATES]; N_STATES]) -> Option<Self> {
+        let mut piv = [0; N_STATES];
+        let mut inv_diag = [0.0; N_STATES];
+        for k in 0..N_STATES {
+            let mut p = k;
+            for i in k + 1..N_STATES {
+                if a[i][k].abs() > a[p][k].abs() {
+                    p = i;
+                }
+            }
+            let pivot = a[p][k];
+            if pivot == 0.0 || !pivot.is_finite() {
+                return None;
+            }
+            a.swap(k, p);
+            piv[k] = p;
+            let inv = 1.0 / pivot;
+            inv_diag[k] = inv;
+            for i in k + 1..N_STATES {
+                let l = a[i][k] * inv;
+                a[i][k] = l;
+                for j in k + 1..N_STATES {
+                    a[i][j] -= l * a[k][j];
+                }
+            }
+        }
+        a.iter().flatten().chain(&inv_diag).all(|v| v.is_finite()).then_some(Lu8 { a, inv_diag, piv })
+    }
+
+    /// Solves A y = b in place.
+    fn solve(&self, b: &mut Vec8) {
+        for k in 0..N_STATES {
+            b.swap_rows(k, self.piv[k]);
+        }
+        for i in 1..N_STATES {
+            let mut s = b[i];
+            for j in 0..i {
+                s -= self.a[i][j] * b[j];
+            }
+            b[i] = s;
+        }
+        for i in (0..N_STATES).rev() {
+            let mut s = b[i];
+            for j in i + 1..N_STATES {
+                s -= self.a[i][j] * b[j];
+            }
+            b[i] = s * self.inv_diag[i];
+        }
+    }
+}
 
 /// Largest relative difference |h/h₀ − 1| of a step size h from the size h₀ the LU factors were
 /// computed for at which they are reused (the matrix then is (h₀/h)·W; the method stays
@@ -135,7 +275,7 @@ pub struct WState {
     /// LU of (I − γ h₀ W) (a cache, rebuilt from `jac` and `lu_h` after a restore: the same
     /// bits).
     #[serde(skip)]
-    lu: Option<LU<f64, nalgebra::Const<N_STATES>, nalgebra::Const<N_STATES>>>,
+    lu: Option<Lu8>,
 }
 
 impl Default for WState {
@@ -204,6 +344,7 @@ impl WState {
         self.jac_age = self.jac_age.saturating_add(1);
     }
 
+    #[cfg(test)]
     fn w(&self) -> Mat8 {
         Mat8::from_fn(|i, j| self.jac[i][j])
     }
@@ -211,8 +352,8 @@ impl WState {
     /// One ROS34PW2 step of size `h` from `x` with f(x) = `fx` already known. Returns the new
     /// state and the error estimate, or `None` if I − γhW is singular. `f` is called 3 times.
     /// The LU factors of the last step are reused if its size is within [`LU_REUSE`] of `h`.
+    #[allow(clippy::needless_range_loop)]
     pub fn step(&mut self, f: &mut impl FnMut(&Vec8) -> Vec8, x: &Vec8, fx: &Vec8, h: f64) -> Option<(Vec8, Vec8)> {
-        let w = self.w();
         let reuse = self.lu_h > 0.0 && (h / self.lu_h - 1.0).abs() <= LU_REUSE;
         if !reuse {
             self.lu_h = h;
@@ -220,36 +361,43 @@ impl WState {
         }
         if self.lu.is_none() {
             // New factors, or the factors of `lu_h` rebuilt after a restore (the same bits).
-            let m = Mat8::identity() - w * (GAMMA * self.lu_h);
-            let lu = LU::new(m);
-            if !lu.is_invertible() {
-                self.lu_h = 0.0;
-                return None;
+            let gh = GAMMA * self.lu_h;
+            let mut m = [[0.0; N_STATES]; N_STATES];
+            for (i, row) in m.iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    *v = if i == j { 1.0 } else { 0.0 } - gh * self.jac[i][j];
+                }
             }
-            self.lu = Some(lu);
+            match Lu8::new(m) {
+                Some(lu) => self.lu = Some(lu),
+                None => {
+                    self.lu_h = 0.0;
+                    return None;
+                }
+            }
         }
-        let h0 = self.lu_h;
         let lu = self.lu.as_ref()?;
-        let mut k = [Vec8::zeros(); 4];
+        // Transformed stages (module documentation); with reused factors of h₀ this is the
+        // W-method with the matrix (h₀/h)·W.
+        let gh = GAMMA * h;
+        let mut u = [Vec8::zeros(); 4];
         for i in 0..4 {
             let mut xs = *x;
-            let mut gs = Vec8::zeros();
+            let mut cs = Vec8::zeros();
             for j in 0..i {
-                xs += k[j] * ALPHA[i][j];
-                gs += k[j] * GAMMA_IJ[i][j];
+                xs += u[j] * TR.a[i][j];
+                cs += u[j] * TR.c[i][j];
             }
             let fi = if i == 0 { *fx } else { f(&xs) };
-            let mut rhs = fi * h + (w * gs) * h0;
-            if !lu.solve_mut(&mut rhs) {
-                return None;
-            }
-            k[i] = rhs;
+            let mut rhs = fi * gh + cs * GAMMA;
+            lu.solve(&mut rhs);
+            u[i] = rhs;
         }
         let mut xn = *x;
         let mut err = Vec8::zeros();
         for i in 0..4 {
-            xn += k[i] * B[i];
-            err += k[i] * (B[i] - B_HAT[i]);
+            xn += u[i] * TR.m[i];
+            err += u[i] * TR.e[i];
         }
         Some((xn, err))
     }
@@ -397,6 +545,64 @@ mod tests {
         assert!((xa - xb).amax() < 1e-13 && (ea - eb).amax() < 1e-13, "{} {}", (xa - xb).amax(), (ea - eb).amax());
         ws.step(&mut g, &x, &gx, 1.2e-2).unwrap();
         assert_eq!(ws.lu_h, 1.2e-2, "a 20 % larger step factorizes anew");
+    }
+
+    /// The transformed stages give the step of the k-form (7.4) of Hairer & Wanner, written
+    /// out here with nalgebra's LU, to rounding; Γ⁻¹ is the inverse of Γ; the own LU solves.
+    #[test]
+    #[allow(clippy::needless_range_loop)]
+    fn transformed_stages_match_the_k_form() {
+        let a = Mat8::from_fn(|i, j| if i == j { -30.0 * (i as f64 + 1.0) } else { 0.7 * (i as f64 - 2.0 * j as f64) });
+        let mut g = |v: &Vec8| a * *v + Vec8::from_fn(|i, _| (v[i] * 0.3).cos());
+        let x = Vec8::from_fn(|i, _| 0.5 + 0.2 * i as f64);
+        let gx = g(&x);
+        let w = a * 0.9;
+        let h = 0.02;
+        let lu = nalgebra::linalg::LU::new(Mat8::identity() - w * (GAMMA * h));
+        let mut k = [Vec8::zeros(); 4];
+        for i in 0..4 {
+            let (mut xs, mut gs) = (x, Vec8::zeros());
+            for j in 0..i {
+                xs += k[j] * ALPHA[i][j];
+                gs += k[j] * GAMMA_IJ[i][j];
+            }
+            let fi = if i == 0 { gx } else { g(&xs) };
+            k[i] = lu.solve(&((fi + w * gs) * h)).unwrap();
+        }
+        let xr: Vec8 = x + (0..4).map(|i| k[i] * B[i]).sum::<Vec8>();
+        let er: Vec8 = (0..4).map(|i| k[i] * (B[i] - B_HAT[i])).sum();
+        let mut ws = WState::default();
+        ws.set_jacobian(&w);
+        let (xn, en) = ws.step(&mut g, &x, &gx, h).unwrap();
+        assert!(
+            (xn - xr).amax() < 1e-14 * x.amax() && (en - er).amax() < 1e-14 * x.amax(),
+            "{} {}",
+            (xn - xr).amax(),
+            (en - er).amax()
+        );
+        let gi = gamma_inverse();
+        for i in 0..4 {
+            for j in 0..4 {
+                let mut acc = 0.0;
+                for l in 0..4 {
+                    let gil = if i == l {
+                        GAMMA
+                    } else if l < i {
+                        GAMMA_IJ[i][l]
+                    } else {
+                        0.0
+                    };
+                    acc += gil * gi[l][j];
+                }
+                assert!((acc - if i == j { 1.0 } else { 0.0 }).abs() < 1e-14, "(Γ Γ⁻¹)[{i}][{j}] = {acc}");
+            }
+        }
+        let m = Mat8::from_fn(|i, j| if i == j { 1e-3 } else { (i * 8 + j) as f64 % 5.0 - 2.0 });
+        let b = Vec8::from_fn(|i, _| i as f64 - 3.0);
+        let mut y = b;
+        Lu8::new(std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))).unwrap().solve(&mut y);
+        assert!((m * y - b).amax() < 1e-12, "{}", (m * y - b).amax());
+        assert!(Lu8::new([[0.0; N_STATES]; N_STATES]).is_none());
     }
 
     #[test]

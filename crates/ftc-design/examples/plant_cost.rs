@@ -3,12 +3,16 @@
 //! and u_δ over 1000–2000 rpm and 50–210 mg/cycle) with the realistic sensor noise and the smoke
 //! limit, recorded once (RK4 plant) and then replayed open loop into plants with `solver` = RK4
 //! (h_max = 1 ms) and ADAPTIVE (rel_tol 1e-6), interleaved A/B/A/B so that machine load hits
-//! both alike. Prints, per solver, min and median µs per doStep, RHS evaluations per doStep,
+//! both alike; each step is timed as a master runs it: set the inputs, step, read the outputs.
+//! Prints, per solver, min and median µs per step, RHS evaluations per doStep,
 //! and × real time; and the largest relative difference of W_c, p_im, p_em between the two
 //! replays and against RK4 at h_max = 0.1 ms (accuracy, not speed).
 //!
-//! `cargo run --release -p ftc-design --example plant_cost [-- seconds reps]` (with the environment
-//! variable `PLANT_COST_ONLY_ADAPTIVE` set: only the ADAPTIVE replays, for a profiler)
+//! `cargo run --release -p ftc-design --example plant_cost [-- seconds reps]`; with the environment
+//! variable `PLANT_COST_ONLY=RK4` (or `ADAPTIVE`) only that solver's replays run, e.g. to count
+//! instructions per step independently of the machine's load:
+//! `PLANT_COST_ONLY=ADAPTIVE valgrind --tool=callgrind --toggle-collect='*replay*'
+//! target/release/examples/plant_cost 20 1` (Ir / 2000 steps).
 
 use std::time::Instant;
 
@@ -37,8 +41,8 @@ fn replay(start: &Plant, trace: &[Inputs]) -> (f64, u64, Vec<[f64; 3]>) {
         let t0 = Instant::now();
         pl.set_inputs(*u);
         pl.do_step(0.01).expect("do_step");
-        wall += t0.elapsed().as_secs_f64();
         let s = pl.outputs();
+        wall += t0.elapsed().as_secs_f64();
         out.push([s.W_c, s.p_im, s.p_em]);
     }
     (wall, pl.rhs_evaluations() - e0, out)
@@ -76,12 +80,13 @@ fn main() {
         changed(|u| u.u_egr),
         changed(|u| u.u_vgt)
     );
-    if std::env::var_os("PLANT_COST_ONLY_ADAPTIVE").is_some() {
-        // For a profiler: the ADAPTIVE replays only.
-        let start = initialized(SolverKind::Adaptive, 1e-3, &trace);
+    if let Ok(only) = std::env::var("PLANT_COST_ONLY") {
+        // One solver's replays only (for a profiler or an instruction counter).
+        let s = if only == "RK4" { SolverKind::Rk4 } else { SolverKind::Adaptive };
+        let start = initialized(s, 1e-3, &trace);
         for _ in 0..reps {
             let (w, e, _) = replay(&start, &trace);
-            println!("ADAPTIVE {:.2} us/step, {:.1} RHS/step", w / n * 1e6, e as f64 / n);
+            println!("{only}: {:.2} us/step, {:.2} RHS/step", w / n * 1e6, e as f64 / n);
         }
         return;
     }
