@@ -37,6 +37,11 @@ pub const STEADY_STATE_MAX_TIME: f64 = 120.0;
 /// multiplies its work (with h_max = 1e-6 s, 1.2e8 RK4 steps, about 100 s). With larger h_max
 /// the search uses h_max, as before.
 pub const STEADY_STATE_MIN_STEP: f64 = 1e-3;
+/// Scaled residual max_i |ẋ_i| / s_i [1/s] below which the ADAPTIVE steady-state search
+/// switches from integrating to Newton's method.
+pub const STEADY_STATE_POLISH: f64 = 1e-5;
+/// Most Newton iterations of the ADAPTIVE steady-state search.
+pub const POLISH_ITERATIONS: usize = 8;
 /// Most RK4 steps of the steady-state search: [`STEADY_STATE_MAX_TIME`] at
 /// [`STEADY_STATE_MIN_STEP`]. Bounds the work of fmi2ExitInitializationMode whatever h_max is.
 pub const STEADY_STATE_MAX_STEPS: u64 = 120_000;
@@ -560,6 +565,16 @@ impl Plant {
     ) -> Result<(State, Memory, InitReport), String> {
         let p = &self.model.params;
         let x0 = State { u_egr1: u.u_egr, u_egr2: u.u_egr, u_vgt_act: u.u_vgt, ..State::simulink_initial(p) };
+        if self.solver == SolverKind::Adaptive {
+            match self.steady_state_adaptive(u, &x0) {
+                Ok(r) if r.4 => return self.steady_state_finish(r, warnings),
+                Ok(r) => warnings.push(format!(
+                    "ADAPTIVE steady-state search did not converge in {:.3} s simulated (residual {:.3e}); searched with RK4",
+                    r.2, r.3
+                )),
+                Err(e) => warnings.push(format!("ADAPTIVE steady-state search failed ({e}); searched with RK4")),
+            }
+        }
         let coarse = self.h_max.max(STEADY_STATE_MIN_STEP);
         match self.steady_state_run(u, &x0, coarse) {
             Err(_) if coarse > self.h_max => {
@@ -577,24 +592,101 @@ impl Plant {
 
     fn steady_state_finish(
         &self,
-        (x, m, n, h, residual, converged): (State, Memory, u64, f64, f64, bool),
+        (x, m, settle_time, residual, converged): (State, Memory, f64, f64, bool),
         mut warnings: Vec<String>,
     ) -> Result<(State, Memory, InitReport), String> {
         if !converged {
             warnings.push(format!(
-                "steady-state search did not converge in {:.3} s simulated (residual {residual:.3e})",
-                n as f64 * h
+                "steady-state search did not converge in {settle_time:.3} s simulated (residual {residual:.3e})"
             ));
         }
-        let report = InitReport { settle_time: n as f64 * h, residual, converged, warnings };
+        let report = InitReport { settle_time, residual, converged, warnings };
         Ok((x, m, report))
+    }
+
+    /// The steady-state search of the ADAPTIVE mode: the same criterion and time bound as
+    /// [`Plant::steady_state_run`], integrated by the ADAPTIVE solver itself (ROS34PW2, the
+    /// cylinder loop converged, the plant's tolerance), whose steps grow as the transient
+    /// dies out. Once the scaled residual is below [`STEADY_STATE_POLISH`], Newton's method on
+    /// ẋ(x) = 0 with the finite-difference Jacobian (Ortega & Rheinboldt 1970, §7.1, eq.
+    /// (7.1.1)) finishes the search (at most [`POLISH_ITERATIONS`] iterations, each accepted
+    /// only if it lowers the residual; otherwise the integration goes on): the integration's
+    /// error control admits residuals of ~1e-7 that only very long integration would remove.
+    /// Returns the final state, the converged loop there, the simulated time, the residual and
+    /// whether it converged.
+    fn steady_state_adaptive(&self, u: &Inputs, x0: &State) -> Result<(State, Memory, f64, f64, bool), String> {
+        let lim = self.model.limits;
+        let seg = Segment {
+            model: &self.model,
+            modes: Modes { converged_loop: true, ..self.modes },
+            af: ActiveFaults::NONE,
+            u: *u,
+            ud_egr: u.u_egr,
+            ud_vgt: u.u_vgt,
+            tol: Tolerances::new(self.effective_rel_tol()),
+            upper: [lim.hi[0], lim.hi[1], lim.hi[2], lim.hi[3], lim.hi[4], f64::INFINITY, f64::INFINITY, f64::INFINITY],
+        };
+        let mut ws = WState::default();
+        let mut x = x0.to_vector();
+        let mut m = Memory::initial(&self.model.params);
+        let mut t = 0.0;
+        let (mut attempts, mut steps, mut evals, mut rejects) = (0, 0, 0, 0);
+        let eval = |v: &Vec8, m: &Memory| {
+            let (dx, _, mn) =
+                evaluate_newton(&self.model, &seg.modes, &seg.af, &State::from_vector(v), m, u, seg.ud_egr, seg.ud_vgt);
+            (dx.to_vector(), mn)
+        };
+        let mut polish = true;
+        loop {
+            let settled = adaptive_segment(
+                &seg,
+                None,
+                Some(if polish { STEADY_STATE_POLISH } else { STEADY_STATE_TOL }),
+                &mut ws,
+                &mut x,
+                &mut m,
+                &mut t,
+                STEADY_STATE_MAX_TIME,
+                1e-9 * self.h_max,
+                &mut attempts,
+                &mut steps,
+                &mut evals,
+                &mut rejects,
+            )?;
+            let (mut fx, mut mn) = eval(&x, &m);
+            let mut residual = State::from_vector(&fx).scaled_max_abs();
+            if !residual.is_finite() {
+                return Err(format!("non-finite derivative after {t} s"));
+            }
+            if settled.is_none() || residual < STEADY_STATE_TOL || !polish {
+                return Ok((State::from_vector(&x), mn, t, residual, residual < STEADY_STATE_TOL));
+            }
+            // Newton on ẋ(x) = 0 from the nearly settled state.
+            polish = false;
+            let mut f = |v: &Vec8| eval(v, &mn).0;
+            let jac = solver::fd_jacobian(&mut f, &x, &fx, &seg.upper);
+            for _ in 0..POLISH_ITERATIONS {
+                let Some(dx) = solver::solve(&jac, &(-fx)) else { break };
+                let xn = State::from_vector(&(x + dx)).clamped_to(&lim).to_vector();
+                let (fxn, mnn) = eval(&xn, &mn);
+                let rn = State::from_vector(&fxn).scaled_max_abs();
+                if !(rn.is_finite() && rn < residual) {
+                    break;
+                }
+                (x, fx, mn, residual) = (xn, fxn, mnn, rn);
+                if residual < STEADY_STATE_TOL {
+                    return Ok((State::from_vector(&x), mn, t, residual, true));
+                }
+            }
+            m = mn;
+        }
     }
 
     /// One run of the steady-state search with step `h`: at most
     /// min(⌈[`STEADY_STATE_MAX_TIME`]/h⌉, [`STEADY_STATE_MAX_STEPS`]) RK4 steps. Returns the
-    /// final state and memory, the step count, h, the residual and whether it converged.
-    #[allow(clippy::type_complexity)]
-    fn steady_state_run(&self, u: &Inputs, x0: &State, h: f64) -> Result<(State, Memory, u64, f64, f64, bool), String> {
+    /// final state and memory, the simulated time (steps × h), the residual and whether it
+    /// converged.
+    fn steady_state_run(&self, u: &Inputs, x0: &State, h: f64) -> Result<(State, Memory, f64, f64, bool), String> {
         let p = &self.model.params;
         let mut x = *x0;
         let mut m = Memory::initial(p);
@@ -609,7 +701,7 @@ impl Plant {
                 if !residual.is_finite() {
                     return Err(format!("steady-state search: non-finite derivative after {} s", n as f64 * h));
                 }
-                return Ok((x, m, n, h, residual, converged));
+                return Ok((x, m, n as f64 * h, residual, converged));
             }
             if let Some((name, v)) = xn.first_non_finite() {
                 return Err(format!("steady-state search: state {name} became {v}"));
@@ -869,6 +961,7 @@ impl Plant {
             let r = adaptive_segment(
                 &seg,
                 first,
+                None,
                 &mut self.ws,
                 &mut x,
                 &mut m,
@@ -967,6 +1060,7 @@ impl Plant {
 fn adaptive_segment(
     seg: &Segment,
     mut first: Option<(State, Memory)>,
+    settle: Option<f64>,
     ws: &mut WState,
     x: &mut Vec8,
     m: &mut Memory,
@@ -977,7 +1071,7 @@ fn adaptive_segment(
     steps: &mut u64,
     evals: &mut u64,
     rejects: &mut u64,
-) -> Result<(), String> {
+) -> Result<Option<f64>, String> {
     let eval = |v: &Vec8, m: &Memory| {
         evaluate_newton(seg.model, &seg.modes, &seg.af, &State::from_vector(v), m, &seg.u, seg.ud_egr, seg.ud_vgt)
     };
@@ -985,13 +1079,20 @@ fn adaptive_segment(
         let rem = seg_end - *t;
         if rem <= time_tol_k + 4.0 * f64::EPSILON * t.abs() {
             *t = seg_end;
-            return Ok(());
+            return Ok(None);
         }
         let (fx, m_next) = first.take().unwrap_or_else(|| {
             *evals += 1;
             let (fx, _, m_next) = eval(x, m);
             (fx, m_next)
         });
+        if let Some(tol) = settle {
+            let r = fx.scaled_max_abs();
+            if r < tol {
+                *m = m_next;
+                return Ok(Some(r));
+            }
+        }
         let fx = fx.to_vector();
         if fx.iter().any(|v| !v.is_finite()) {
             return Err(format!("ADAPTIVE: non-finite derivative at t = {t} s"));

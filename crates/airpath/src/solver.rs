@@ -403,6 +403,15 @@ impl WState {
     }
 }
 
+/// Solves A y = b by the LU factors with partial pivoting of A; `None` if A is singular or a
+/// factor is not finite.
+pub fn solve(a: &Mat8, b: &Vec8) -> Option<Vec8> {
+    let lu = Lu8::new(std::array::from_fn(|i| std::array::from_fn(|j| a[(i, j)])))?;
+    let mut y = *b;
+    lu.solve(&mut y);
+    y.iter().all(|v| v.is_finite()).then_some(y)
+}
+
 /// Forward-difference Jacobian of `f` at `x` (f(x) = `fx` known): 8 evaluations. Column j uses
 /// δ_j = √ε · max(|x_j|, 10⁻³ s_j) (s the typical magnitudes of [`STEADY_STATE_SCALE`]),
 /// pointing inwards when `x_j + δ_j` would pass `upper[j]` (the limited integrators).

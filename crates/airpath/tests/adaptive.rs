@@ -249,3 +249,35 @@ fn bounded_work_discards_and_restores() {
     pl.rel_tol = 0.5;
     assert!(pl.do_step(DT).unwrap_err().contains("rel_tol"));
 }
+
+/// Steady-state initialization in ADAPTIVE uses the adaptive solver: over the operating range
+/// (and a saturating corner) it meets the same residual criterion and lands within 1e-6 of
+/// RK4's steady state on every compared signal, in less simulated time than the fixed-step
+/// search needs.
+#[test]
+fn adaptive_steady_state_init_matches_rk4() {
+    let points = [
+        u(1500.0, 110.0, 80.0, 75.0),
+        u(1000.0, 50.0, 0.0, 20.0),
+        u(2000.0, 210.0, 40.0, 60.0),
+        u(1200.0, 150.0, 100.0, 100.0),
+        u(1800.0, 70.0, 20.0, 35.0),
+        u(2000.0, 250.0, 100.0, 20.0),
+    ];
+    for v in points {
+        let mut a = Plant::new();
+        a.solver = SolverKind::Adaptive;
+        a.inputs = v;
+        let ra = a.initialize(0.0).unwrap();
+        let mut r = Plant::new();
+        r.inputs = v;
+        let rr = r.initialize(0.0).unwrap();
+        assert!(ra.converged && rr.converged, "{v:?}: {ra:?} {rr:?}");
+        assert!(ra.warnings.iter().all(|w| !w.contains("ADAPTIVE")), "{ra:?}");
+        assert!(ra.residual < 1e-9, "{ra:?}");
+        eprintln!("{v:?}: settled in {:.2} s simulated (ADAPTIVE) vs {:.2} s (RK4)", ra.settle_time, rr.settle_time);
+        for ((name, x), (_, y)) in signals(&a).iter().zip(signals(&r)) {
+            assert!(rel(*x, y) < 1e-6, "{v:?} {name}: {x} vs {y}");
+        }
+    }
+}
