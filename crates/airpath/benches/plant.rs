@@ -8,9 +8,13 @@
 //! * `fmi2GetReal` / `fmi2SetReal` of 4 and 20 values;
 //! * both solver modes (`solver` = RK4, ADAPTIVE) on three workloads through the guarded FMI
 //!   path: held inputs in 10 ms steps, inputs changing at every 10 ms step (a smooth
-//!   closed-loop-like excitation, and random jumps over the operating range), and the VGT step
-//!   test's 10 s after the step in one `fmi2DoStep`: RHS evaluations per step, time per step,
-//!   simulated seconds per wall second.
+//!   closed-loop-like excitation, a drive-cycle-like signal with steps and ramps of n_e and u_δ
+//!   and commands changing at every step, and random jumps over the operating range), and the
+//!   VGT step test's 10 s after the step in one `fmi2DoStep`: RHS evaluations per step, min and
+//!   median time per step of runs interleaved between the two solvers, simulated seconds per
+//!   wall second, and the time ratio to RK4. On a loaded machine the absolute times are
+//!   inflated; the ratios are measured side by side. (The closed-loop commands of the real
+//!   controller: `cargo run --release -p ftc-design --example plant_cost`.)
 //!
 //! Run: `cargo bench -p airpath --bench plant`.
 
@@ -24,6 +28,9 @@ use fmi2::{Call, Instance, Logger, Slave};
 
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc;
+
+/// Runs per solver and workload in the solver comparison.
+const REPS: usize = 7;
 
 fn best_of<F: FnMut() -> f64>(reps: usize, mut f: F) -> f64 {
     (0..reps).map(|_| f()).fold(f64::INFINITY, f64::min)
@@ -43,8 +50,69 @@ enum Work {
     Smooth,
     /// 10 ms steps, inputs jumping at random over the operating range at every step.
     Random,
+    /// 10 ms steps, a drive-cycle-like signal ([`drive_inputs`]): n_e and u_δ held, stepped
+    /// and ramped, u_egr and u_vgt changing at every step as a controller's commands do.
+    Drive,
     /// The VGT step 75 -> 65 % and then 10 s in one doStep.
     Long,
+}
+
+/// The inputs of [`Work::Drive`] at the communication points k·dt, k < n: after 5 s at 1500 rpm
+/// / 110 mg, every 1–3 s a new (n_e, u_δ) target over 1000–2000 rpm × 50–210 mg/cycle, half of
+/// them reached by a ramp over 40–100 % of the segment and half by a step (as the seeded fast
+/// transient cycle of the closed-loop tools); u_egr and u_vgt follow a static map of the
+/// operating point through a 0.3 s lag plus white noise of σ = 0.3 % at every step (what sensor
+/// noise does to a feedback controller's commands), saturated to the actuator ranges.
+fn drive_inputs(n: usize, dt: f64) -> Vec<[f64; 4]> {
+    let mut xs: u64 = 0x9E37_79B9_7F4A_7C15;
+    let rnd = move || {
+        xs ^= xs << 13;
+        xs ^= xs >> 7;
+        xs ^= xs << 17;
+        (xs >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut gauss = {
+        let mut r = rnd;
+        move || {
+            // Box–Muller.
+            let (a, b) = (r().max(1e-300), r());
+            (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
+        }
+    };
+    let mut seg_rng: u64 = 0x2545_F491_4F6C_DD1D;
+    let mut uni = move || {
+        seg_rng ^= seg_rng << 13;
+        seg_rng ^= seg_rng >> 7;
+        seg_rng ^= seg_rng << 17;
+        (seg_rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    // Segments (start, from, to, ramp length).
+    let mut segs = vec![(0.0, (1500.0, 110.0), (1500.0, 110.0), 0.0)];
+    let (mut t, mut cur) = (5.0, (1500.0, 110.0));
+    while t < n as f64 * dt {
+        let len = 1.0 + 2.0 * uni();
+        let to = ((1000.0 + 1000.0 * uni()) / 10.0).round() * 10.0;
+        let to = (to, (50.0 + 160.0 * uni()).round());
+        let ramp = if uni() < 0.5 { len * (0.4 + 0.6 * uni()) } else { 0.0 };
+        segs.push((t, cur, to, ramp));
+        cur = to;
+        t += len;
+    }
+    let (mut ue, mut uv) = (70.0, 55.0);
+    let lag = dt / 0.3;
+    (0..n)
+        .map(|k| {
+            let t = k as f64 * dt;
+            let &(t0, from, to, ramp) = segs.iter().rev().find(|s| s.0 <= t + 1e-9).expect("segment");
+            let f = if ramp > 0.0 { ((t - t0) / ramp).clamp(0.0, 1.0) } else { 1.0 };
+            let (n_e, u_d) = (from.0 + f * (to.0 - from.0), from.1 + f * (to.1 - from.1));
+            let ue_map = 95.0 - 0.45 * (u_d - 50.0) - 0.01 * (n_e - 1000.0);
+            let uv_map = 85.0 - 0.03 * (n_e - 1000.0) - 0.12 * (u_d - 50.0);
+            ue += lag * (ue_map - ue);
+            uv += lag * (uv_map - uv);
+            [n_e, u_d, (ue + 0.3 * gauss()).clamp(0.0, 100.0), (uv + 0.3 * gauss()).clamp(20.0, 100.0)]
+        })
+        .collect()
 }
 
 /// (wall time per doStep [s], RHS evaluations per doStep, simulated seconds per wall second).
@@ -69,6 +137,7 @@ fn solver_run(solver: i32, work: Work) -> (f64, f64, f64) {
         xs ^= xs << 17;
         (xs >> 11) as f64 / (1u64 << 53) as f64
     };
+    let drive = drive_inputs(n, h);
     let values: Vec<[f64; 4]> = (0..n)
         .map(|k| {
             let t = k as f64 * h;
@@ -84,6 +153,7 @@ fn solver_run(solver: i32, work: Work) -> (f64, f64, f64) {
                     [1000.0 + 1000.0 * rnd(), 50.0 + 160.0 * rnd(), 20.0 + 60.0 * rnd(), 30.0 + 60.0 * rnd()]
                 }
                 Work::Long => [1500.0, 110.0, 80.0, 65.0],
+                Work::Drive => drive[k],
             }
         })
         .collect();
@@ -252,13 +322,23 @@ fn main() {
     for (work, name) in [
         (Work::Held, "held inputs, 10 ms steps"),
         (Work::Smooth, "inputs set every 10 ms (smooth)"),
+        (Work::Drive, "drive cycle, inputs set every 10 ms"),
         (Work::Random, "inputs set every 10 ms (random jumps)"),
         (Work::Long, "VGT step, 10 s in one doStep"),
     ] {
-        for (solver, sname) in [(1, "RK4"), (2, "ADAPTIVE")] {
-            let runs: Vec<(f64, f64, f64)> = (0..5).map(|_| solver_run(solver, work)).collect();
-            let best = runs.iter().cloned().fold((f64::INFINITY, 0.0, 0.0), |a, b| if b.0 < a.0 { b } else { a });
-            solver_rows.push((name, sname, best));
+        // RK4 and ADAPTIVE interleaved, so that the machine's load hits both alike.
+        let mut runs: [Vec<(f64, f64, f64)>; 2] = [Vec::new(), Vec::new()];
+        for _ in 0..REPS {
+            for (i, solver) in [1, 2].into_iter().enumerate() {
+                runs[i].push(solver_run(solver, work));
+            }
+        }
+        let mut mins = [0.0; 2];
+        for (i, sname) in ["RK4", "ADAPTIVE"].into_iter().enumerate() {
+            runs[i].sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (best, median) = (runs[i][0], runs[i][REPS / 2].0);
+            mins[i] = best.0;
+            solver_rows.push((name, sname, best, median, mins[i] / mins[0]));
         }
     }
 
@@ -279,10 +359,16 @@ fn main() {
     println!("  fmi2SetReal, 4 inputs                   : {:8.1} ns   (target <= 100 ns)", t_set4 * 1e9);
     println!("  fmi2SetReal, 20 values (faults, inputs) : {:8.1} ns   (target <= 100 ns)", t_set20 * 1e9);
     println!();
-    println!("  solver modes through fmi2SetReal + fmi2DoStep + fmi2GetReal (best of 5):");
-    println!("  {:<38} {:<9} {:>12} {:>14} {:>14}", "workload", "solver", "RHS/doStep", "time/doStep", "x real time");
-    for (name, sname, (t, evals, rt)) in solver_rows {
-        let (tv, unit) = if t > 1e-3 { (t * 1e3, "ms") } else { (t * 1e6, "us") };
-        println!("  {name:<38} {sname:<9} {evals:>12.1} {tv:>11.2} {unit} {rt:>14.0}");
+    println!(
+        "  solver modes through fmi2SetReal + fmi2DoStep + fmi2GetReal ({REPS} runs each, RK4 and ADAPTIVE \
+         interleaved; min and median time, x real time of the min, time / RK4's of the min):"
+    );
+    println!(
+        "  {:<38} {:<9} {:>10} {:>14} {:>10} {:>12} {:>8}",
+        "workload", "solver", "RHS/doStep", "min/doStep", "median", "x real time", "/ RK4"
+    );
+    for (name, sname, (t, evals, rt), med, ratio) in solver_rows {
+        let (tv, mv, unit) = if t > 1e-3 { (t * 1e3, med * 1e3, "ms") } else { (t * 1e6, med * 1e6, "us") };
+        println!("  {name:<38} {sname:<9} {evals:>10.1} {tv:>11.2} {unit} {mv:>10.2} {rt:>12.0} {ratio:>8.3}");
     }
 }
