@@ -87,7 +87,7 @@ impl Controller {
             u_vgt: p.u_vgt_start,
             u_delta_max: 250.0,
             // The FMU Enumeration value of NONE (Enumerations start at 1).
-            diagnosis_code: Class::NONE.code() + 1,
+            diagnosis_code: fmi2::FmiEnum::code(Class::NONE),
             ..Output::default()
         };
         let replica = EgrReplica::new(&plant, p.u_egr_start, p.sample_period)?;

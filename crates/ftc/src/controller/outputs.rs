@@ -59,7 +59,7 @@ impl Controller {
         o.fault_vgt_type = self.det.kind[1] as i32;
         o.fault_leak = dg.path[0] == Class::EGR_LEAK || (self.leak.flag && open(0));
         o.diagnosis = dg.class;
-        o.diagnosis_code = dg.class.code() + 1;
+        o.diagnosis_code = fmi2::FmiEnum::code(dg.class);
         o.fault_egr_stuck = dg.path[0] == Class::EGR_STUCK;
         o.fault_vgt_stuck = dg.path[1] == Class::VGT_STUCK;
         o.fault_sensor_p_im = dg.sensor == Class::SENSOR_P_IM;
