@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{01951ad4-5aba-3dd9-f3ac-7f5b95ee3501}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{e27fdf59-37fa-dd86-3db0-5901359f51fb}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -393,6 +393,18 @@
     </ScalarVariable>
     <ScalarVariable name="bumpless_v_max" valueReference="367" description="Bound of the start-up sdot that the bumpless integrator initialisation reproduces (normalised units/s); beyond it the start positions are taken as not the plant's" causality="parameter" variability="fixed">
       <Real min="0.001" max="1000" start="0.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="boost_floor" valueReference="392" description="Boost floor of the reduced model's W_c row relative to p_im_ref: below it the row is scaled down by the ratio of the pressure-ratio terms (0 = off)" causality="parameter" variability="fixed">
+      <Real min="0" max="1" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="turbo_k" valueReference="390" description="Gain of the turbo-speed correction of the p_em reference: p_em_ref is raised by turbo_k*p_em_ref*(omega_t_ref - omega_t)/omega_t_ref (0 = off)" causality="parameter" variability="fixed">
+      <Real min="0" max="5" start="0.25"/>
+    </ScalarVariable>
+    <ScalarVariable name="turbo_max" valueReference="391" description="Bound of the turbo-speed correction of the p_em reference, relative to p_em_ref" causality="parameter" variability="fixed">
+      <Real min="0" max="0.5" start="0.15"/>
+    </ScalarVariable>
+    <ScalarVariable name="turbo_hold" valueReference="393" description="In a set-point transient the fault estimates hold while the turbo-speed correction exceeds this (relative to p_em_ref)" causality="parameter" variability="fixed">
+      <Real min="0" max="0.5" start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="diag_tau" valueReference="370" description="Diagnosis residual filter time constant (docs/diagnosis.md)" causality="parameter" variability="fixed">
       <Real unit="s" min="0.02" max="2" start="0.2"/>

@@ -206,6 +206,8 @@ pub struct Controller {
     last_step: f64,
     prev_egr_pos: f64,
     op_f: [f64; 2],
+    /// Prefiltered turbo speed at the set-point ω_t^d [rad/s] (turbo-speed correction).
+    omega_f: f64,
     prev_sat: [i8; 2],
     /// The fault estimates adapt only once the start-up transient is over (the detection gate
     /// has opened once): far from the set-point the reduced model's error would be learnt as a
@@ -303,6 +305,7 @@ impl Controller {
             last_step: 0.0,
             prev_egr_pos: p.u_egr_start,
             op_f: [0.0; 2],
+            omega_f: 0.0,
             prev_sat: [0; 2],
             adapting: false,
             o2: OxygenObserver::default(),
@@ -349,7 +352,11 @@ impl Controller {
             return Err(format!("the set-point warm start {w:?} is not physical"));
         }
         if self.started
-            && !(self.prev_raw.W_c > 0.0 && self.prev_raw.p_em > 0.0 && self.filt.y[0] > 0.0 && self.filt.y[1] > 0.0)
+            && !(self.prev_raw.W_c > 0.0
+                && self.prev_raw.p_em > 0.0
+                && self.filt.y[0] > 0.0
+                && self.filt.y[1] > 0.0
+                && self.omega_f > 0.0)
         {
             return Err("the previous set-points are not positive".to_string());
         }
@@ -377,7 +384,7 @@ impl Controller {
         let o = &self.out;
         let f = &self.filt;
         let r = &self.prev_raw;
-        let named: [(&str, f64); 48] = [
+        let named: [(&str, f64); 49] = [
             ("u_egr", o.u_egr),
             ("u_vgt", o.u_vgt),
             ("lambda_O_ref", o.lambda_O_ref),
@@ -417,6 +424,7 @@ impl Controller {
             ("estimate Delta[1]", self.delta[1]),
             ("operating-point filter n_e", self.op_f[0]),
             ("operating-point filter u_delta", self.op_f[1]),
+            ("prefiltered turbo speed", self.omega_f),
             ("last set-point step time", self.last_step),
             ("previous EGR position", self.prev_egr_pos),
             ("previous n_e", self.prev_n_e),
@@ -553,8 +561,19 @@ impl Controller {
             self.op_f[1] += al * (op.u_delta - self.op_f[1]);
         }
         let op_m = Operating { n_e: self.op_f[0], u_delta: self.op_f[1], ..op };
-        let red: Reduced = reduced(pp, &self.consts, &op_m, p.tau, p.w_scale, p.p_scale, f.dy[0], f.dy[1]);
-        let s = [(op.W_c - f.y[0]) / p.w_scale, (op.p_em - f.y[1]) / p.p_scale];
+        let red: Reduced =
+            reduced(pp, &self.consts, &op_m, p.tau, p.w_scale, p.p_scale, f.dy[0], f.dy[1], p.boost_floor * raw.p_im);
+        // Turbo-speed correction of the exhaust-pressure reference
+        // (docs/controller.md#turbo-speed-correction): while the turbocharger is slower than the
+        // prefiltered set-point speed ω_t^d, p_em^d is raised, so that the turbine delivers the
+        // surplus power that accelerates it; zero at every steady state (ω_t = ω_t^d).
+        if !self.started {
+            self.omega_f = op.omega_t;
+        }
+        self.omega_f += (1.0 - (-h / p.tau_f).exp()) * (raw.omega_t - self.omega_f);
+        let turbo = (p.turbo_k * (self.omega_f - op.omega_t) / self.omega_f).clamp(-p.turbo_max, p.turbo_max);
+        let p_em_ref = f.y[1] * (1.0 + turbo);
+        let s = [(op.W_c - f.y[0]) / p.w_scale, (op.p_em - p_em_ref) / p.p_scale];
 
         // VGSTA gains: ρ1 = 0, ρ2 = 2 Σ_k |Gn_ik| Δ̄_k |Ẇ_k^d| on the prefiltered set-point flows
         // (docs/controller.md#vgsta-gain-bound; the measured Ẇ of the thesis feeds chattering back into the gains).
@@ -711,12 +730,15 @@ impl Controller {
                 _ => [law[0].w_l2, law[1].w_l2],
             };
             let transient = t - self.last_step < p.fdi_gate - 1e-9;
+            // While the turbo-speed correction is at work in a set-point transient, the
+            // large-signal model error would be learnt as a fault: both estimates hold.
+            let turbo_busy = transient && turbo.abs() > p.turbo_hold;
             // No freeze while a leak is only suspected: a +20 % EGR over-flow at 1500–2000 rpm
             // left L̂ just above half the leak threshold for good, and Δ̂_egr stayed frozen at
             // about a quarter of the fault. A confirmed leak resets Δ̂_egr (below).
             let (mut frozen, w) = saturated_adaptation(sat, w, p.freeze_all, transient);
             self.adapting |= self.started && t - self.last_step >= p.fdi_gate - 1e-9;
-            if !self.adapting {
+            if !self.adapting || turbo_busy {
                 frozen = [true, true];
             }
             adapt(&mut self.delta, &phi, w, p.gamma, p.phi0, h, frozen, p.delta_min, p.delta_max);

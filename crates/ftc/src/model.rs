@@ -244,6 +244,7 @@ pub fn reduced(
     ps: f64,
     dwc_ref: f64,
     dpem_ref: f64,
+    p_im_floor: f64,
 ) -> Reduced {
     let pr = op.p_im / p.p_amb;
     let pra = pr.powf(c.mu_a);
@@ -257,9 +258,23 @@ pub fn reduced(
     let k2 = p.R_e * op.T_em / p.V_em;
     let k_e = eta_vol(p, op.p_im, op.n_e) * op.n_e * c.ke_k;
     let wf = w_f(c, op.u_delta, op.n_e);
-    let n0 = (-op.W_c / tau - a * (op.W_c - k_e * op.p_im) - dwc_ref) / ws;
+    // Below the boost `p_im_floor` the W_c row is scaled by the ratio of the pressure-ratio
+    // terms (docs/controller.md#boost-floor): its equilibrium flows are unchanged, its gain
+    // 1/((p_im/p_amb)^μa − 1) no longer grows without bound as p_im → p_amb.
+    let c_row =
+        if p_im_floor > op.p_im { (pra_1 / ((p_im_floor / p.p_amb).powf(c.mu_a) - 1.0)).clamp(0.0, 1.0) } else { 1.0 };
+    let n0 = (c_row * (-op.W_c / tau - a * (op.W_c - k_e * op.p_im)) - dwc_ref) / ws;
     let n1 = (k2 * (k_e * op.p_im + wf) - dpem_ref) / ps;
-    Reduced { a, b, k2, k_e, w_f: wf, eta_cmt: eta, n: [n0, n1], g: [[-a / ws, b / ws], [-k2 / ps, -k2 / ps]] }
+    Reduced {
+        a,
+        b,
+        k2,
+        k_e,
+        w_f: wf,
+        eta_cmt: eta,
+        n: [n0, n1],
+        g: [[-c_row * a / ws, c_row * b / ws], [-k2 / ps, -k2 / ps]],
+    }
 }
 
 #[cfg(test)]
@@ -317,7 +332,7 @@ mod tests {
             omega_t: x.omega_t,
             T_em: 750.0,
         };
-        let r = reduced(&p, &c, &op, 0.08, 0.1, 1e5, 0.01, 1000.0);
+        let r = reduced(&p, &c, &op, 0.08, 0.1, 1e5, 0.01, 1000.0, 0.0);
         assert!(r.a > 0.0 && r.b > 0.0 && r.k2 > 0.0);
         let v = [0.3, -0.7];
         let uu = r.flows_for(v);

@@ -190,6 +190,24 @@ fmi2::parameters! {
         /// are taken as not the plant's and the law starts nearer the model's own command.
         bumpless_v_max: f64 = 0.5, "Bound of the start-up sdot that the bumpless integrator initialisation reproduces (normalised units/s); beyond it the start positions are taken as not the plant's" =>
             real 367 "bumpless_v_max" [bumpless_v_max] (None, range::BUMPLESS_V_MAX) "";
+        /// Boost floor of the reduced model's W_c row, relative to the set-point p_im^d
+        /// (docs/controller.md#boost-floor): below it the row (drift and gains) is scaled by
+        /// ((p_im/p_amb)^μa − 1)/((floor/p_amb)^μa − 1); 0 = off [-].
+        boost_floor: f64 = 1.0, "Boost floor of the reduced model's W_c row relative to p_im_ref: below it the row is scaled down by the ratio of the pressure-ratio terms (0 = off)" =>
+            real 392 "boost_floor" [boost_floor] (None, range::BOOST_FLOOR) "";
+        /// Gain of the turbo-speed correction of the exhaust-pressure reference
+        /// (docs/controller.md#turbo-speed-correction): p_em^d is raised by
+        /// `turbo_k`·p_em^d·(ω_t^d − ω_t)/ω_t^d while the turbocharger is slower than at the
+        /// set-point (lowered while faster), bounded by `turbo_max`; 0 = off [-].
+        turbo_k: f64 = 0.25, "Gain of the turbo-speed correction of the p_em reference: p_em_ref is raised by turbo_k*p_em_ref*(omega_t_ref - omega_t)/omega_t_ref (0 = off)" =>
+            real 390 "turbo_k" [turbo_k] (None, range::TURBO_K) "";
+        /// Bound of that correction, relative to p_em^d [-].
+        turbo_max: f64 = 0.15, "Bound of the turbo-speed correction of the p_em reference, relative to p_em_ref" =>
+            real 391 "turbo_max" [turbo_max] (None, range::TURBO_MAX) "";
+        /// In a set-point transient the fault estimates hold while the turbo-speed correction
+        /// exceeds this (relative to p_em^d) [-].
+        turbo_hold: f64 = 0.01, "In a set-point transient the fault estimates hold while the turbo-speed correction exceeds this (relative to p_em_ref)" =>
+            real 393 "turbo_hold" [turbo_hold] (None, range::TURBO_MAX) "";
         diag_tau: f64 = crate::diagnosis::Tuning::DEFAULT.tau, "Diagnosis residual filter time constant (docs/diagnosis.md)" =>
             real 370 "diag_tau" [diag_tau] (Some("s"), range::DIAG_TAU) "";
         diag_drift: [f64; 5] = crate::diagnosis::Tuning::DEFAULT.drift, "Diagnosis CUSUM drift of" =>
@@ -292,6 +310,12 @@ pub mod range {
     pub const FDI_GATE_REL: Range = (1e-4, 10.0);
     /// Bound of the reproduced start-up ṡ [normalised/s] (0.5).
     pub const BUMPLESS_V_MAX: Range = (1e-3, 1e3);
+    /// `boost_floor`.
+    pub const BOOST_FLOOR: Range = (0.0, 1.0);
+    /// `turbo_k`.
+    pub const TURBO_K: Range = (0.0, 5.0);
+    /// `turbo_max`.
+    pub const TURBO_MAX: Range = (0.0, 0.5);
     /// Diagnosis residual filter time constant [s] (0.2): at least two samples of 10 ms,
     /// at most what still meets a 2 s detection.
     pub const DIAG_TAU: Range = (0.02, 2.0);
