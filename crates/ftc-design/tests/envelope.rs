@@ -65,11 +65,12 @@ fn no_limit_cycle_under_flow_faults() {
 /// mean of the faulty actuator's Δ̂ over the last 4 s of a 20 s run (fault from 2 s) is within
 /// 5 % of the injected value. At 1500 rpm / 130 mg a +20 % EGR over-flow was estimated as +0.055
 /// while the leak estimator merely suspected a leak (the estimate was frozen then). At 1000 rpm
-/// the error is still 6–31 % (see the envelope example), not asserted here.
+/// the error was 6–31 % with the regressor normalisation φ0 = 10, which made the adaptation
+/// slow where the EGR flow, and with it ‖Φ‖, is small (docs/controller.md#adaptation-normalisation).
 #[test]
 fn fault_estimates_within_5_percent() {
     for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
-        for op in [(1500.0, 130.0), (2000.0, 50.0), (2000.0, 210.0)] {
+        for op in [(1000.0, 50.0), (1000.0, 130.0), (1000.0, 210.0), (1500.0, 130.0), (2000.0, 50.0), (2000.0, 210.0)] {
             for (fe, fv) in [(0.2, 0.0), (-0.2, 0.0), (0.0, 0.12), (0.0, -0.12)] {
                 let f =
                     Faults { egr_flow: fe, egr_flow_time: 2.0, vgt_flow: fv, vgt_flow_time: 2.0, ..Faults::default() };
@@ -100,12 +101,13 @@ fn converges_from_far_plant_starts() {
     }
 }
 
-/// Limits of [`converges_from_far_plant_starts`] [s]. Default start: the target of 5 s
-/// (worst case on the envelope example's grid 4.66 s, CESTA_L2 at 1000 rpm / 50 mg from
-/// (0, 100) %). Bumpless start: the worst case is 4.87 s (same point); the 3 s are not
-/// reached yet.
-const BUMPLESS_LIMIT: f64 = 6.0;
-const DEFAULT_LIMIT: f64 = 5.0;
+/// Limits of [`converges_from_far_plant_starts`] [s]. Before the boost floor and the turbo-speed
+/// correction (docs/controller.md#boost-floor) the worst cases on the envelope example's grid
+/// were 4.87 s bumpless and 4.66 s from the default start (CESTA_L2 at 1000 rpm / 50 mg from
+/// (0, 100) %); now 4.57 s and 4.46 s (ISM_ADAPTIVE at 1000 rpm / 90 mg from (0, 100) %, the
+/// turbocharger's spin-up at low exhaust energy). The 3 s bumpless are not reached.
+const BUMPLESS_LIMIT: f64 = 4.5;
+const DEFAULT_LIMIT: f64 = 4.5;
 
 /// 300 s of the seeded fast cycle with the smoke limit: λ_O ≥ 1.2 at all times, no false alarm
 /// with and without sensor noise. Without the limit the same cycle goes below 1.0 (the test can
