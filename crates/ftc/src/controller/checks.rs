@@ -37,7 +37,7 @@ impl Controller {
         self.det.check()?;
         self.diag.check(&self.plant, self.p.sample_period, &self.p.diag_tuning())?;
         self.check_finite()?;
-        if self.out.diagnosis_code != self.out.diagnosis.code() + 1 {
+        if self.out.diagnosis_code != fmi2::FmiEnum::code(self.out.diagnosis) {
             return Err(format!(
                 "diagnosis_code {} does not match diagnosis {:?}",
                 self.out.diagnosis_code, self.out.diagnosis
