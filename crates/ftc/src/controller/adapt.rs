@@ -65,12 +65,16 @@ impl Controller {
                 _ => [law[0].w_l2, law[1].w_l2],
             };
             let transient = t - self.last_step < p.fdi_gate - 1e-9;
+            // While the turbo-speed correction is at work in a set-point transient, the
+            // large-signal model error would be learnt as a fault: both estimates hold
+            // (docs/controller.md#turbo-speed-correction).
+            let turbo_busy = transient && lin.turbo.abs() > p.turbo_hold;
             // No freeze while a leak is only suspected: a +20 % EGR over-flow at 1500–2000 rpm
             // left L̂ just above half the leak threshold for good, and Δ̂_egr stayed frozen at
             // about a quarter of the fault. A confirmed leak resets Δ̂_egr (in `monitor`).
             let (mut frozen, w) = saturated_adaptation(a.sat, w, p.freeze_all, transient);
             self.adapting |= self.started && t - self.last_step >= p.fdi_gate - 1e-9;
-            if !self.adapting {
+            if !self.adapting || turbo_busy {
                 frozen = [true, true];
             }
             adapt(&mut self.delta, &phi, w, p.gamma, p.phi0, h, frozen, p.delta_min, p.delta_max);

@@ -195,7 +195,7 @@ mod tests {
     fn unsaturated_allocation_realises_the_demanded_flows() {
         let (mut c, op) = at_default();
         let nd = map_lookup(op.n_e, op.u_delta);
-        let red = c.linearise(&op, &c.filt.clone()).red;
+        let red = c.linearise(&op, &c.filt.clone(), &c.prev_raw.clone()).red;
         // The ṡ of flows near the map's positions: realisable inside every limit.
         let w =
             [egr_flow(&c.plant, nd.u_egr, op.p_im, op.p_em, op.T_em), vgt_flow(&c.plant, nd.u_vgt, op.p_em, op.T_em)];
@@ -214,7 +214,7 @@ mod tests {
     #[test]
     fn saturated_egr_is_reallocated_to_the_vgt() {
         let (mut c, op) = at_default();
-        let red = c.linearise(&op, &c.filt.clone()).red;
+        let red = c.linearise(&op, &c.filt.clone(), &c.prev_raw.clone()).red;
         c.p.rate_egr = 0.0;
         c.p.rate_vgt = 0.0;
         let nd = map_lookup(op.n_e, op.u_delta);

@@ -59,7 +59,11 @@ impl Controller {
             return Err(format!("the set-point warm start {w:?} is not physical"));
         }
         if self.started
-            && !(self.prev_raw.W_c > 0.0 && self.prev_raw.p_em > 0.0 && self.filt.y[0] > 0.0 && self.filt.y[1] > 0.0)
+            && !(self.prev_raw.W_c > 0.0
+                && self.prev_raw.p_em > 0.0
+                && self.filt.y[0] > 0.0
+                && self.filt.y[1] > 0.0
+                && self.omega_f > 0.0)
         {
             return Err("the previous set-points are not positive".to_string());
         }
@@ -87,7 +91,7 @@ impl Controller {
         let o = &self.out;
         let f = &self.filt;
         let r = &self.prev_raw;
-        let named: [(&str, f64); 48] = [
+        let named: [(&str, f64); 49] = [
             ("u_egr", o.u_egr),
             ("u_vgt", o.u_vgt),
             ("lambda_O_ref", o.lambda_O_ref),
@@ -127,6 +131,7 @@ impl Controller {
             ("estimate Delta[1]", self.delta[1]),
             ("operating-point filter n_e", self.op_f[0]),
             ("operating-point filter u_delta", self.op_f[1]),
+            ("prefiltered turbo speed", self.omega_f),
             ("last set-point step time", self.last_step),
             ("previous EGR position", self.prev_egr_pos),
             ("previous n_e", self.prev_n_e),

@@ -6,7 +6,7 @@
 use super::Controller;
 use crate::model::{Operating, Reduced, reduced};
 use crate::params::{Algorithm, Params};
-use crate::setpoint::Prefilter;
+use crate::setpoint::{Prefilter, Targets};
 use crate::sta::{LawOut, ism, ism_bumpless_z, pi, sta, sta_bumpless_z, vgsta, vgsta_bumpless_z, vgsta_gains};
 
 /// The reduced model and the law's inputs of one sample.
@@ -21,6 +21,8 @@ pub(super) struct Linearised {
     pub k2: [f64; 2],
     /// M of the ISM law of the algorithm.
     pub ism_m: f64,
+    /// Turbo-speed correction of the p_em reference, relative to p_em^d [-].
+    pub turbo: f64,
 }
 
 /// The gains (k1, k2) per row and the ISM M of the algorithm. VGSTA: ρ1 = 0,
@@ -88,7 +90,7 @@ pub(super) fn evaluate(p: &Params, lin: &Linearised, z: [f64; 2]) -> [LawOut; 2]
 impl Controller {
     /// The reduced model with the set-point derivatives fed forward (n_e, u_δ of the drift
     /// optionally filtered, `tau_op`), the sliding variables and the gains.
-    pub(super) fn linearise(&mut self, op: &Operating, f: &Prefilter) -> Linearised {
+    pub(super) fn linearise(&mut self, op: &Operating, f: &Prefilter, raw: &Targets) -> Linearised {
         let p = &self.p;
         let h = p.sample_period;
         if !self.started || p.tau_op <= 0.0 {
@@ -99,10 +101,20 @@ impl Controller {
             self.op_f[1] += al * (op.u_delta - self.op_f[1]);
         }
         let op_m = Operating { n_e: self.op_f[0], u_delta: self.op_f[1], ..*op };
-        let red = reduced(&self.plant, &self.consts, &op_m, p.tau, p.w_scale, p.p_scale, f.dy[0], f.dy[1]);
-        let s = [(op.W_c - f.y[0]) / p.w_scale, (op.p_em - f.y[1]) / p.p_scale];
+        let p_im_floor = p.boost_floor * raw.p_im;
+        let red = reduced(&self.plant, &self.consts, &op_m, p.tau, p.w_scale, p.p_scale, f.dy[0], f.dy[1], p_im_floor);
+        // Turbo-speed correction of the exhaust-pressure reference
+        // (docs/controller.md#turbo-speed-correction): while the turbocharger is slower than the
+        // prefiltered set-point speed ω_t^d, p_em^d is raised, so that the turbine delivers the
+        // surplus power that accelerates it; zero at every steady state (ω_t = ω_t^d).
+        if !self.started {
+            self.omega_f = op.omega_t;
+        }
+        self.omega_f += (1.0 - (-h / p.tau_f).exp()) * (raw.omega_t - self.omega_f);
+        let turbo = (p.turbo_k * (self.omega_f - op.omega_t) / self.omega_f).clamp(-p.turbo_max, p.turbo_max);
+        let s = [(op.W_c - f.y[0]) / p.w_scale, (op.p_em - f.y[1] * (1.0 + turbo)) / p.p_scale];
         let (k1, k2, ism_m) = gains(p, &red.g, [f.dy[3], f.dy[4]]);
-        Linearised { red, s, k1, k2, ism_m }
+        Linearised { red, s, k1, k2, ism_m, turbo }
     }
 
     /// The law's output per row; at the first sample the integrators start bumpless at the ṡ of
@@ -129,7 +141,7 @@ mod tests {
     fn lin(s: [f64; 2], p: &Params) -> Linearised {
         let red = Reduced { g: [[1.0, 0.5], [-2.0, -3.0]], ..Reduced::default() };
         let (k1, k2, ism_m) = gains(p, &red.g, [0.01, -0.02]);
-        Linearised { red, s, k1, k2, ism_m }
+        Linearised { red, s, k1, k2, ism_m, turbo: 0.0 }
     }
 
     /// For every algorithm the bumpless integrator start makes the law give the requested v0.

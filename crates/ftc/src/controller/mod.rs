@@ -66,6 +66,8 @@ pub struct Controller {
     last_step: f64,
     prev_egr_pos: f64,
     op_f: [f64; 2],
+    /// Prefiltered turbo speed at the set-point ω_t^d [rad/s] (turbo-speed correction).
+    omega_f: f64,
     prev_sat: [i8; 2],
     /// The fault estimates adapt only once the start-up transient is over (the detection gate
     /// has opened once): far from the set-point the reduced model's error would be learnt as a
@@ -111,6 +113,7 @@ impl Controller {
             last_step: 0.0,
             prev_egr_pos: p.u_egr_start,
             op_f: [0.0; 2],
+            omega_f: 0.0,
             prev_sat: [0; 2],
             adapting: false,
             o2: OxygenObserver::default(),
@@ -154,7 +157,7 @@ impl Controller {
         // 2. Set-points, step detection, prefilter.
         let r = self.reference(t, y, &op);
         // 3. Reduced model, sliding variables, gains, bumpless start, the law.
-        let lin = self.linearise(&op, &r.filt);
+        let lin = self.linearise(&op, &r.filt, &r.raw);
         let law = self.sliding_law(&lin, r.w0);
         // 4. Compensation, inversion, rate limits, reallocation.
         let a = self.allocate(&op, &lin.red, [law[0].v, law[1].v]);
