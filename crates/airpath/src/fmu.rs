@@ -78,7 +78,9 @@ impl DieselAirPath {
             _ => u.u_vgt = v,
         }
         if self.phase == Phase::Stepping {
-            self.plant.set_inputs(u);
+            // A command the delay line cannot record is refused here (fmi2Error, nothing
+            // stored), not reported by the next doStep after an fmi2OK.
+            self.plant.try_set_inputs(u)?;
         } else {
             self.plant.inputs = u;
             self.initialized = false;
@@ -733,6 +735,34 @@ mod tests {
         observed.sort_unstable();
         observed.dedup();
         assert_eq!(observed, declared);
+    }
+
+    /// A command the EGR delay line cannot record (more changes within one dead time than
+    /// `delay::HISTORY_MAX`) is refused by the setter, which leaves the input unchanged; before,
+    /// the setter returned OK and only the next doStep reported it.
+    #[test]
+    fn a_command_the_delay_cannot_record_is_refused_by_the_setter() {
+        let log = Logger::silent();
+        let mut m = DieselAirPath::instantiate(None, &log).unwrap();
+        m.plant.h_max = 1e-3;
+        m.plant.params.tau_degr = 1.0;
+        m.enter_initialization_mode(0.0, &log).unwrap();
+        m.exit_initialization_mode(0.0, &log).unwrap();
+        let mut refused = None;
+        for k in 0..(crate::delay::HISTORY_MAX + 10) {
+            let before = m.plant.inputs.u_egr;
+            match m.set_input(2, 30.0 + (k % 2) as f64) {
+                Ok(_) => {}
+                Err(e) => {
+                    assert_eq!(m.plant.inputs.u_egr, before, "a refused command was stored");
+                    refused = Some((k, e));
+                    break;
+                }
+            }
+            m.do_step(k as f64 * 1e-5, 1e-5, &log).unwrap();
+        }
+        let (k, e) = refused.expect("the history cap was never reached");
+        assert!(k >= crate::delay::HISTORY_MAX - 1 && e.contains("dead time"), "{k}: {e}");
     }
 
     /// W_c and p_em every 10 ms for `n` steps after initialization; `set` is called on the
