@@ -244,6 +244,21 @@ impl Diagnoser {
         if self.cand & !ALL_FAULTS != 0 || o.candidates & !ALL_FAULTS != 0 {
             return Err("diagnosis candidate set has unknown classes".to_string());
         }
+        // Each latched class in its own slot: a restored state must not latch, for ever, a
+        // class its slot can never hold (e.g. a VGT class on the EGR path, which would hold
+        // the VGT at a position never estimated).
+        let in_slot = |c: Class, set: u16| matches!(c, Class::NONE | Class::UNKNOWN) || c.bit() & set != 0;
+        if !(self.sensor == Class::NONE || self.sensor.is_sensor())
+            || !in_slot(self.path[0], EGR_PATH)
+            || !in_slot(self.path[1], VGT_PATH)
+            || o.path != self.path
+            || (o.class.is_sensor() && o.class != self.sensor)
+        {
+            return Err(format!(
+                "diagnosis classes inconsistent: sensor {:?}, paths {:?}, output {:?}",
+                self.sensor, self.path, o.class
+            ));
+        }
         Ok(())
     }
 

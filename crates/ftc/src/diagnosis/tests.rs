@@ -161,3 +161,28 @@ fn non_isolable_cases_are_reported_honestly() {
     let r = run(Faults { egr_stuck_time: 5.0, vgt_stuck_time: 5.0, ..Faults::default() }, 10.0, hold);
     assert_eq!(r.classes, vec![(0.0, Class::NONE)]);
 }
+
+/// A restored state whose latched classes do not fit their slots is refused (a VGT class on the
+/// EGR path, an EGR class as the sensor fault); the states the runs above end in pass.
+#[test]
+fn restored_classes_must_fit_their_slots() {
+    let pp = airpath::Params::default();
+    let h = 0.01;
+    let tune = Tuning::default();
+    let d = Diagnoser::new(&pp, 40.0, h).unwrap();
+    d.check(&pp, h, &tune).unwrap();
+    let mut bad = d.clone();
+    bad.path[0] = Class::VGT_STUCK;
+    bad.out.path = bad.path;
+    assert!(bad.check(&pp, h, &tune).is_err());
+    let mut bad = d.clone();
+    bad.sensor = Class::EGR_FLOW;
+    assert!(bad.check(&pp, h, &tune).is_err());
+    let mut bad = d.clone();
+    bad.out.class = Class::SENSOR_W_C;
+    assert!(bad.check(&pp, h, &tune).is_err());
+    let mut ok = d.clone();
+    ok.path[1] = Class::VGT_STUCK;
+    ok.out.path = ok.path;
+    ok.check(&pp, h, &tune).unwrap();
+}
