@@ -198,11 +198,6 @@ impl LeakEstimator {
         Ok(())
     }
 
-    /// Whether the data currently support the leak hypothesis (before the hold time).
-    pub fn suspected(&self, t: &LeakTuning) -> bool {
-        self.leak_hat > 0.5 * t.threshold && self.delta_ls.abs() <= t.delta_max
-    }
-
     /// One sample. `w_ei` = W_ei(p_im, n_e), `k1` = R_a T_im/V_im, `w_nom` the nominal valve
     /// flow at the replica position, `gated` suspends the decision (not the regression).
     /// Returns true at the rising edge of the flag.

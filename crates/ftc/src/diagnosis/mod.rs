@@ -215,11 +215,6 @@ impl Diagnoser {
         self.probe.set_applied(a);
     }
 
-    /// The VGT position acting now (replica).
-    pub fn vgt_position(&self) -> f64 {
-        self.vgt.position()
-    }
-
     /// Checks a deserialized state.
     pub fn check(&self, plant: &PlantParams, h: f64, t: &Tuning) -> Result<(), String> {
         self.res.check()?;
@@ -407,7 +402,7 @@ impl Diagnoser {
                         self.path[k] = Class::UNKNOWN;
                         continue;
                     }
-                    let c = if k == 0 { self.egr_path(plant, t, h) } else { self.vgt_path(plant, t, h) };
+                    let c = if k == 0 { self.egr_path(t, h) } else { self.vgt_path(t, h) };
                     self.path[k] = c;
                     if c.is_specific() {
                         self.last = c;
@@ -484,7 +479,7 @@ impl Diagnoser {
         &self.out
     }
 
-    fn egr_path(&mut self, _plant: &PlantParams, t: &Tuning, h: f64) -> Class {
+    fn egr_path(&mut self, t: &Tuning, h: f64) -> Class {
         let pt = &mut self.paths[0];
         // A leak is additive and positive.
         let excluded = [false, pt.fits[1].theta() <= 0.0, false];
@@ -501,7 +496,7 @@ impl Diagnoser {
         }
     }
 
-    fn vgt_path(&mut self, _plant: &PlantParams, t: &Tuning, h: f64) -> Class {
+    fn vgt_path(&mut self, t: &Tuning, h: f64) -> Class {
         let pt = &mut self.paths[1];
         if pt.chosen < 0
             && let Some(j) = pt.decide(t, t.fit_sigma[1], 2, [false; 3], h)
