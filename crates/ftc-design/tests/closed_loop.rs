@@ -116,3 +116,33 @@ fn every_algorithm_runs_every_scenario() {
         }
     }
 }
+
+/// Under the leak alone (F4) the EGR flow estimate of every adaptive design stays near zero once
+/// the leak is confirmed: Δ̂_egr holds while the leak is flagged
+/// (docs/controller.md#adaptive-fault-estimation). Before, Δ̂_egr re-absorbed the leak
+/// estimate's error after the confirmation reset (max |Δ̂_egr| after 30 s: CESTA 0.14,
+/// CESTA_L2 0.22, ISM_ADAPTIVE 0.25).
+#[test]
+fn f4_egr_estimate_holds_under_a_confirmed_leak() {
+    let sc = scenarios().into_iter().find(|s| s.name == "F4").unwrap();
+    for alg in [Algorithm::CESTA, Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
+        let tr = run(&Params { algorithm: alg, ..Params::default() }, &sc, 180.0).unwrap();
+        let dmax = tr.iter().filter(|s| s.t >= 30.0).fold(0.0f64, |a, s| a.max(s.delta[0].abs()));
+        assert!(dmax <= 0.05, "{alg:?}: |Δ̂_egr| {dmax} under the leak");
+    }
+}
+
+/// The active schemes' commands vary no more than the plain STA's (total variation per second,
+/// both actuators) in the scenarios where this holds: F2 and F4. In F0, F1 and F3 u_vgt is
+/// still above STA's (docs/controller.md#total-variation-against-sta); before the EGR estimate
+/// held under a confirmed leak, CESTA's u_egr in F4 was 4.33 %/s against STA's 3.72 %/s.
+#[test]
+fn active_schemes_vary_no_more_than_sta_in_f2_and_f4() {
+    for scen in ["F2", "F4"] {
+        let sta = go(Algorithm::STA, scen).tv;
+        for alg in [Algorithm::CESTA, Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
+            let tv = go(alg, scen).tv;
+            assert!(tv[0] <= sta[0] && tv[1] <= sta[1], "{alg:?} {scen}: TV {tv:?} > STA {sta:?}");
+        }
+    }
+}

@@ -77,6 +77,14 @@ impl Controller {
             if !self.adapting || turbo_busy {
                 frozen = [true, true];
             }
+            // While a leak is confirmed, the EGR path's flow mismatch is the leak's: the leak
+            // estimate L̂ carries it (its confirmation reset Δ̂_egr, and the EGR detection is
+            // cleared meanwhile, in `monitor`), so Δ̂_egr holds. Adapting both on the one path
+            // let Δ̂_egr absorb L̂'s error again (F4: |Δ̂_egr| up to 0.15–0.25, and CESTA's EGR
+            // command in a 1.5 Hz limit cycle; docs/controller.md#adaptive-fault-estimation).
+            if self.leak.flag {
+                frozen[0] = true;
+            }
             adapt(&mut self.delta, &phi, w, p.gamma, p.phi0, h, frozen, p.delta_min, p.delta_max);
         }
     }
