@@ -241,13 +241,15 @@ def conv_time(r: dict) -> float:
     return float(r["t"][idx[-1] + 1])
 
 
-def settled_p2p(r: dict, window: float = 8.0) -> float:
+def settled_p2p(r: dict, window: float = 8.0) -> tuple[float, float]:
+    """(peak-to-peak, RMS) of u_egr over the last `window` s after removing the least-squares
+    line [%]."""
     t, u = r["t"], r["u_egr"]
     m = t >= t[-1] - window + 1e-9
     tt, uu = t[m], u[m]
     a, b = np.polyfit(tt, uu, 1)
     res = uu - (a * tt + b)
-    return float(res.max() - res.min())
+    return float(res.max() - res.min()), float(np.sqrt(np.mean(res ** 2)))
 
 
 def alarms(r: dict, since: float = 0.0) -> tuple[float, float]:
@@ -325,7 +327,7 @@ def make_cases(seed: int, n: int, algs: list[str], quick: bool, cycle_s: float, 
             cases.append(dict(kind="cycle", alg=alg, cycle_seed=int(rng.integers(1 << 30)), dur=cycle_s,
                               noise=int(rng.integers(1 << 30)) if i % 2 == 0 else None))
         for cls in FAULT_CLASSES:
-            for j in range(max(1, n // 4) if quick else max(1, n // 2)):
+            for j in range(max(2, n // 4) if quick else max(2, n // 2)):
                 lo, hi = DIAG_RANGES[cls]
                 sign = 1.0 if (cls == "EGR_LEAK" or rng.uniform() < 0.5) else -1.0
                 mag = round(sign * float(rng.uniform(lo, hi)), 5)
@@ -369,7 +371,8 @@ def run_case(m: Master, cs: dict) -> dict:
         n = int(round(cs["dur"] / DT))
         r = m.run(cs["alg"], np.full(n, cs["point"][0]), np.full(n, cs["point"][1]), tuple(cs["start"]),
                   cs["bumpless"], cs["noise"], False, cs.get("faults", {}))
-        out = dict(conv=conv_time(r), p2p=settled_p2p(r))
+        pp, prms = settled_p2p(r)
+        out = dict(conv=conv_time(r), p2p=pp, p2p_rms=prms)
         if k == "conv":
             out["alarm_s"], out["first_alarm"] = alarms(r)
         else:
@@ -504,8 +507,47 @@ def fmt(x: float, d: int = 2) -> str:
     return "–" if x is None or (isinstance(x, float) and math.isnan(x)) else ("∞" if x == math.inf else f"{x:.{d}f}")
 
 
+def summary(cases: list[dict], res: dict[int, dict], algs: list[str]) -> list[str]:
+    """One row per algorithm: the worst value of every target."""
+    L = ["| alg | conv bumpless max s (≤ 3), clean / noise | conv default max s (≤ 5), clean / noise | "
+         "p2p max % clean (≤ 2) / noise / fault (≤ 3) | FA runs (const / cycles) | λ_O min (≥ 1.2) | "
+         "#10 correct % all / with step (≥ 95) | wrong-class % (≤ 2) | det p95 s (≤ 2) | iso p95 s (≤ 3) |",
+         "|" + "---|" * 10]
+
+    def of(alg: str, kind: str, **kw: object) -> list[dict]:
+        return [res[c["id"]] for c in cases if c["alg"] == alg and c["kind"] == kind and c["id"] in res
+                and all((c.get(k) is not None) == v if k == "noise" else c.get(k) == v for k, v in kw.items())]
+
+    def mx(v: list[float]) -> str:
+        return fmt(max(v)) if v else "–"
+
+    for alg in algs:
+        cb = [[r["conv"] for r in of(alg, "conv", bumpless=True, noise=nz)] for nz in (False, True)]
+        cd = [[r["conv"] for r in of(alg, "conv", bumpless=False, noise=nz)] for nz in (False, True)]
+        pc = [r["p2p"] for r in of(alg, "conv", noise=False) if r["conv"] <= 12.0]
+        pn = [r["p2p"] for r in of(alg, "conv", noise=True)]
+        pf = [r["p2p"] for r in of(alg, "flow")]
+        fa_c = sum(r["alarm_s"] > 0 for r in of(alg, "conv"))
+        cy = of(alg, "cycle")
+        fa_y = sum(r["alarm_s"] > 0 for r in cy)
+        lm = min((r["lambda_min"] for r in cy), default=math.nan)
+        dg = [(c, res[c["id"]]) for c in cases if c["alg"] == alg and c["kind"] == "diag" and c["id"] in res]
+        ok = [r["diagnosed"] == c["cls"] for c, r in dg]
+        oks = [r["diagnosed"] == c["cls"] for c, r in dg if c["step"]]
+        wr = [r["wrong"] for _, r in dg]
+        det = [r["t_det"] for c, r in dg if not c["cls"].endswith("STUCK")]
+        iso = [r["t_iso"] for c, r in dg if not c["cls"].endswith("STUCK")]
+        pct = (lambda v: f"{100 * sum(v) / len(v):.1f}" if v else "–")  # noqa: E731
+        L.append(f"| {alg} | {mx(cb[0])} / {mx(cb[1])} | {mx(cd[0])} / {mx(cd[1])} | {mx(pc)} / {mx(pn)} / {mx(pf)} | "
+                 f"{fa_c}/{len(of(alg, 'conv'))} / {fa_y}/{len(cy)} | {fmt(lm, 3)} | {pct(ok)} / {pct(oks)} | "
+                 f"{pct(wr)} | {fmt(q(det, .95))} | {fmt(q(iso, .95))} |")
+    L.append("\n(det/iso p95 over the non-stuck classes; a run never detected/isolated is left out of the "
+             "quantile and counted in the per-class tables.)")
+    return L
+
+
 def report(cases: list[dict], res: dict[int, dict], algs: list[str], argv: str) -> str:
-    L = []
+    L = ["\n## Summary (worst case per target)\n"] + summary(cases, res, algs)
     fails: list[tuple[str, dict, str]] = []
     for alg in algs:
         L.append(f"\n## {alg}\n")
@@ -515,15 +557,19 @@ def report(cases: list[dict], res: dict[int, dict], algs: list[str], argv: str) 
         dg = [c for c in cases if c["alg"] == alg and c["kind"] == "diag" and c["id"] in res]
         L.append("| #9 target | measured | pass |")
         L.append("|---|---|---|")
-        for bl, lim in ((True, 3.0), (False, 5.0)):
-            v = [res[c["id"]]["conv"] for c in cv if c["bumpless"] == bl]
-            if v:
+        for noisy in (False, True):
+            for bl, lim in ((True, 3.0), (False, 5.0)):
+                sub = [c for c in cv if c["bumpless"] == bl and (c["noise"] is not None) == noisy]
+                v = [res[c["id"]]["conv"] for c in sub]
+                if not v:
+                    continue
                 nf = sum(x > lim for x in v)
-                L.append(f"| convergence {'bumpless' if bl else 'default start'} ≤ {lim:g} s | p50 {fmt(q(v, .5))}, "
-                         f"max {fmt(max(v))} s; {nf}/{len(v)} over | {'yes' if nf == 0 else 'NO'} |")
-                for c in cv:
-                    if c["bumpless"] == bl and res[c["id"]]["conv"] > lim:
-                        fails.append(("conv_bumpless" if bl else "conv_default", c,
+                L.append(f"| convergence {'bumpless' if bl else 'default start'} ≤ {lim:g} s, "
+                         f"{'with' if noisy else 'without'} noise | p50 {fmt(q(v, .5))}, max {fmt(max(v))} s; "
+                         f"{nf}/{len(v)} over | {'yes' if nf == 0 else 'NO'} |")
+                for c in sub:
+                    if res[c["id"]]["conv"] > lim:
+                        fails.append((f"conv_{'bumpless' if bl else 'default'}_{'noise' if noisy else 'clean'}", c,
                                       f"conv {fmt(res[c['id']]['conv'])} s"))
         v = [res[c["id"]]["p2p"] for c in cv if c["noise"] is None and res[c["id"]]["conv"] <= 12.0]
         if v:
@@ -533,14 +579,23 @@ def report(cases: list[dict], res: dict[int, dict], algs: list[str], argv: str) 
             for c in cv:
                 if c["noise"] is None and res[c["id"]]["conv"] <= 12.0 and res[c["id"]]["p2p"] > 2.0:
                     fails.append(("p2p_nofault", c, f"p2p {fmt(res[c['id']]['p2p'])} %"))
-        v = [res[c["id"]]["p2p"] for c in cv if c["noise"] is not None]
-        if v:
-            L.append(f"| (info) settled u_egr p2p with noise | p50 {fmt(q(v, .5))}, max {fmt(max(v))} % | |")
+        sub = [c for c in cv if c["noise"] is not None]
+        if sub:
+            v = [res[c["id"]]["p2p"] for c in sub]
+            w = [res[c["id"]]["p2p_rms"] for c in sub]
+            nf = sum(x > 2.0 for x in v)
+            L.append(f"| settled u_egr p2p ≤ 2 % with the sensor noise (no fault) | p50 {fmt(q(v, .5))}, max "
+                     f"{fmt(max(v))} % (RMS p50 {fmt(q(w, .5))}, max {fmt(max(w))} %); {nf}/{len(v)} over | "
+                     f"{'yes' if nf == 0 else 'NO'} |")
         v = [res[c["id"]]["p2p"] for c in fl]
         if v:
             nf = sum(x > 3.0 for x in v)
             L.append(f"| settled u_egr p2p ≤ 3 % under flow fault | p50 {fmt(q(v, .5))}, max {fmt(max(v))} %; "
                      f"{nf}/{len(v)} over | {'yes' if nf == 0 else 'NO'} |")
+            ok = [res[c["id"]]["diag_ok"] for c in fl]
+            pos_egr = [res[c["id"]]["diag_ok"] for c in fl if c["faults"].get("fault_egr_flow", 0.0) > 0]
+            L.append(f"| (info) flow fault at a constant point isolated (diagnosis at 20 s) | {sum(ok)}/{len(ok)} "
+                     f"(EGR over-flow: {sum(pos_egr)}/{len(pos_egr)}) | |")
             for c in fl:
                 if res[c["id"]]["p2p"] > 3.0:
                     fails.append(("p2p_fault", c, f"p2p {fmt(res[c['id']]['p2p'])} %"))
@@ -610,7 +665,13 @@ def report(cases: list[dict], res: dict[int, dict], algs: list[str], argv: str) 
             tot_ok = sum(res[c["id"]]["diagnosed"] == c["cls"] for c in dg)
             qual = [c for c in dg if res[c["id"]]["ratio"] >= 1.5]
             q_ok = sum(res[c["id"]]["diagnosed"] == c["cls"] for c in qual)
-            L.append(f"\n#10 totals: correct {tot_ok}/{len(dg)} = {100 * tot_ok / len(dg):.1f} % (target ≥ 95 %), "
+            st = [c for c in dg if c["step"]]
+            st_ok = sum(res[c["id"]]["diagnosed"] == c["cls"] for c in st)
+            ns = [c for c in dg if not c["step"]]
+            ns_ok = sum(res[c["id"]]["diagnosed"] == c["cls"] for c in ns)
+            L.append(f"\n#10 totals: correct {tot_ok}/{len(dg)} = {100 * tot_ok / len(dg):.1f} % (target ≥ 95 %; "
+                     f"with the u_delta step {st_ok}/{len(st)} = {100 * st_ok / max(1, len(st)):.1f} %, without "
+                     f"{ns_ok}/{len(ns)} = {100 * ns_ok / max(1, len(ns)):.1f} %), "
                      f"ratio ≥ 1.5: {q_ok}/{len(qual)} = {100 * q_ok / max(1, len(qual)):.1f} %; wrong-class "
                      f"{sum(r['wrong'] for r in rs)}/{len(dg)} = {100 * sum(r['wrong'] for r in rs) / len(dg):.1f} % "
                      f"(≤ 2 %); alarm before onset in {sum(r['early'] for r in rs)} runs")
