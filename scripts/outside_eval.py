@@ -372,7 +372,10 @@ def run_case(m: Master, cs: dict) -> dict:
         r = m.run(cs["alg"], np.full(n, cs["point"][0]), np.full(n, cs["point"][1]), tuple(cs["start"]),
                   cs["bumpless"], cs["noise"], False, cs.get("faults", {}))
         pp, prms = settled_p2p(r)
-        out = dict(conv=conv_time(r), p2p=pp, p2p_rms=prms)
+        late = r["t"] >= r["t"][-1] - 8.0 + 1e-9
+        out = dict(conv=conv_time(r), p2p=pp, p2p_rms=prms,
+                   x_dev_late=float(np.max(np.abs(r["x_egr"] - r["x_egr_ref"])[late])),
+                   lam_dev_late=float(np.max(np.abs(r["lambda_O"] - r["lambda_O_ref"])[late])))
         if k == "conv":
             out["alarm_s"], out["first_alarm"] = alarms(r)
         else:
@@ -587,6 +590,11 @@ def report(cases: list[dict], res: dict[int, dict], algs: list[str], argv: str) 
             L.append(f"| settled u_egr p2p ≤ 2 % with the sensor noise (no fault) | p50 {fmt(q(v, .5))}, max "
                      f"{fmt(max(v))} % (RMS p50 {fmt(q(w, .5))}, max {fmt(max(w))} %); {nf}/{len(v)} over | "
                      f"{'yes' if nf == 0 else 'NO'} |")
+            xd = [res[c["id"]]["x_dev_late"] for c in sub]
+            ld = [res[c["id"]]["lam_dev_late"] for c in sub]
+            L.append(f"| (info) with noise, true max abs(x_egr − x^d) / abs(λ_O − λ^d) over the last 8 s | "
+                     f"p50 {q(xd, .5):.4f}, max {max(xd):.4f} ({sum(x > 0.01 for x in xd)}/{len(xd)} > 0.01) / "
+                     f"p50 {q(ld, .5):.3f}, max {max(ld):.3f} ({sum(x > 0.05 for x in ld)}/{len(ld)} > 0.05) | |")
         v = [res[c["id"]]["p2p"] for c in fl]
         if v:
             nf = sum(x > 3.0 for x in v)
