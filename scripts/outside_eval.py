@@ -21,7 +21,9 @@ Case families (all drawn from `--seed`):
   adaptive estimate's error (mean Delta_hat over the last 4 s).
 * cycle (#9): a random drive, a new (n_e, u_delta) target every U[1, 3] s, half of them reached
   by a ramp over the segment, half by a step; the smoke limit applied (min(driver fuel,
-  u_delta_max)); with and without sensor noise. False alarms, lambda_O min.
+  u_delta_max)); with and without sensor noise. False alarms, lambda_O min. Plus 60 s
+  "corner-step" cycles (`--corner-cycles`): steps every U[1, 3] s between random corners of the
+  envelope (1000/2000 rpm x 50/210 mg), the hardest steps the envelope allows.
 * diag  (#10): every class (EGR/VGT flow, leak, EGR/VGT stuck, p_im/p_em/W_c bias), random
   magnitude (docs/diagnosis.md#benchmark ranges, random sign), random onset U[8, 15] s, random
   point, with noise; half with a u_delta step of 30 mg 1 s after the onset (as the benchmark),
@@ -33,6 +35,7 @@ Case families (all drawn from `--seed`):
 A false alarm is any of fault_egr, fault_vgt, fault_leak, fault_egr_stuck, fault_vgt_stuck,
 fault_sensor_* raised or diagnosis != NONE in a run without fault.
 
+    python scripts/outside_eval.py --seed 2027 --n 40 --alg all            # the full run (~4 min)
     python scripts/outside_eval.py --seed 7 --n 4 --alg CESTA_L2,ISM_ADAPTIVE,VGSTA [--quick]
     python scripts/outside_eval.py --only diag --case 12 --seed 7 --n 4 --alg CESTA_L2   # one case
 """
@@ -267,26 +270,37 @@ def alarms(r: dict, since: float = 0.0) -> tuple[float, float]:
 # Cases
 
 
-def draw_cycle(rng: np.random.Generator, duration: float) -> tuple[np.ndarray, np.ndarray, list]:
+def draw_cycle(rng: np.random.Generator, duration: float, corners: bool = False) -> tuple[np.ndarray, np.ndarray, list]:
     """A random drive sampled every DT: a new target every U[1, 3] s, reached by a ramp over the
-    segment or by a step (50/50)."""
+    segment or by a step (50/50). corners: the targets are random corners of the envelope
+    ({1000, 2000} rpm x {50, 210} mg, never the same twice in a row), all reached by steps."""
     n = int(round(duration / DT))
     t = np.arange(n) * DT
-    cur = (rng.uniform(1000, 2000), rng.uniform(50, 210))
+    corner_list = [(1000.0, 50.0), (1000.0, 210.0), (2000.0, 50.0), (2000.0, 210.0)]
+
+    def target(prev: tuple[float, float] | None) -> tuple[float, float]:
+        if not corners:
+            return (rng.uniform(1000, 2000), rng.uniform(50, 210))
+        while True:
+            c = corner_list[int(rng.integers(4))]
+            if c != prev:
+                return c
+
+    cur = target(None)
     segs = [(0.0, cur, cur, 0.0)]
     s = 0.0
     while True:
         s += rng.uniform(1.0, 3.0)
         if s >= duration:
             break
-        nxt = (rng.uniform(1000, 2000), rng.uniform(50, 210))
+        nxt = target(cur)
         segs.append((s, cur, nxt, 0.0))
         cur = nxt
     # ramp durations: the segment's length for half of them
     out = []
     for i, (s0, a, b, _) in enumerate(segs):
         s1 = segs[i + 1][0] if i + 1 < len(segs) else duration
-        ramp = (s1 - s0) if (i > 0 and rng.uniform() < 0.5) else 0.0
+        ramp = (s1 - s0) if (i > 0 and rng.uniform() < 0.5 and not corners) else 0.0
         out.append((s0, a, b, ramp))
     ne, ud = np.empty(n), np.empty(n)
     for s0, a, b, ramp in out:
@@ -297,7 +311,8 @@ def draw_cycle(rng: np.random.Generator, duration: float) -> tuple[np.ndarray, n
     return ne, ud, out
 
 
-def make_cases(seed: int, n: int, algs: list[str], quick: bool, cycle_s: float, cycles: int) -> list[dict]:
+def make_cases(seed: int, n: int, algs: list[str], quick: bool, cycle_s: float, cycles: int,
+               corner_cycles: int = 0) -> list[dict]:
     rng = np.random.default_rng(seed)
     cases = []
 
@@ -326,6 +341,9 @@ def make_cases(seed: int, n: int, algs: list[str], quick: bool, cycle_s: float, 
         for i in range(cycles):
             cases.append(dict(kind="cycle", alg=alg, cycle_seed=int(rng.integers(1 << 30)), dur=cycle_s,
                               noise=int(rng.integers(1 << 30)) if i % 2 == 0 else None))
+        for i in range(corner_cycles):
+            cases.append(dict(kind="cycle", alg=alg, cycle_seed=int(rng.integers(1 << 30)), dur=60.0,
+                              noise=int(rng.integers(1 << 30)) if i % 2 == 0 else None, corners=True))
         for cls in FAULT_CLASSES:
             for j in range(max(2, n // 4) if quick else max(2, n // 2)):
                 lo, hi = DIAG_RANGES[cls]
@@ -391,7 +409,7 @@ def run_case(m: Master, cs: dict) -> dict:
             out["saturated"] = bool(2 * sat[last].sum() > last.sum())
         return out
     if k == "cycle":
-        ne, ud, _ = draw_cycle(np.random.default_rng(cs["cycle_seed"]), cs["dur"])
+        ne, ud, _ = draw_cycle(np.random.default_rng(cs["cycle_seed"]), cs["dur"], cs.get("corners", False))
         r = m.run(cs["alg"], ne, ud, None, True, cs["noise"], True, {})
         a, first = alarms(r)
         a5, first5 = alarms(r, 5.0)
@@ -479,7 +497,7 @@ def check_rig(m: Master, cases: list[dict], k: int) -> list[str]:
                 ps, smoke = cs["start"], False
                 mine = m.run(cs["alg"], ne, ud, tuple(cs["start"]), cs["bumpless"], cs["noise"], False, {})
             else:
-                ne, ud, segs = draw_cycle(np.random.default_rng(cs["cycle_seed"]), cs["dur"])
+                ne, ud, segs = draw_cycle(np.random.default_rng(cs["cycle_seed"]), cs["dur"], cs.get("corners", False))
                 cp, ps, smoke = {}, None, True
                 mine = m.run(cs["alg"], ne, ud, None, True, cs["noise"], True, {})
             r = rig.run(cs["alg"], "F0", drive=_Drive(ne, ud, segs), controller_params=cp, noise_seed=cs["noise"],
@@ -621,12 +639,13 @@ def report(cases: list[dict], res: dict[int, dict], algs: list[str], argv: str) 
                  f"{sum(res[c['id']]['alarm_s'] for c in cv):.2f} s | {'yes' if not nfa else 'NO'} |")
         for c in nfa:
             fails.append(("FA_constant", c, f"alarm {res[c['id']]['alarm_s']:.2f} s from {res[c['id']]['first_alarm']:.2f} s"))
-        for noisy in (False, True):
-            sub = [c for c in cy if (c["noise"] is not None) == noisy]
+        for noisy, corner in ((False, False), (True, False), (False, True), (True, True)):
+            sub = [c for c in cy if (c["noise"] is not None) == noisy and c.get("corners", False) == corner]
             if not sub:
                 continue
             nfa = [c for c in sub if res[c["id"]]["alarm_s"] > 0]
-            L.append(f"| zero false alarms, random cycle {'with' if noisy else 'without'} noise ({len(sub)}×"
+            L.append(f"| zero false alarms, {'corner-step' if corner else 'random'} cycle "
+                     f"{'with' if noisy else 'without'} noise ({len(sub)}×"
                      f"{sub[0]['dur']:g} s) | {len(nfa)}/{len(sub)} runs, "
                      f"{sum(res[c['id']]['alarm_s'] for c in sub):.2f} s "
                      f"({sum(res[c['id']]['alarm_s_after5'] for c in sub):.2f} s after 5 s) | "
@@ -634,12 +653,16 @@ def report(cases: list[dict], res: dict[int, dict], algs: list[str], argv: str) 
             for c in nfa:
                 fails.append(("FA_cycle", c, f"alarm {res[c['id']]['alarm_s']:.2f} s, first at "
                               f"{res[c['id']]['first_alarm']:.2f} s"))
+        for corner in (False, True):
+            sub = [c for c in cy if c.get("corners", False) == corner]
+            if not sub:
+                continue
+            lm = min(res[c["id"]]["lambda_min"] for c in sub)
+            below = sum(res[c["id"]]["lambda_below_s"] for c in sub)
+            L.append(f"| λ_O ≥ 1.2 with the smoke limit ({'corner-step' if corner else 'random'} cycles) | min "
+                     f"{lm:.3f} (t > 1 s: {min(res[c['id']]['lambda_min_t1'] for c in sub):.3f}), {below:.2f} s "
+                     f"below | {'yes' if lm >= 1.2 else 'NO'} |")
         if cy:
-            lm = min(res[c["id"]]["lambda_min"] for c in cy)
-            below = sum(res[c["id"]]["lambda_below_s"] for c in cy)
-            L.append(f"| λ_O ≥ 1.2 with the smoke limit (cycles) | min {lm:.3f} (t > 1 s: "
-                     f"{min(res[c['id']]['lambda_min_t1'] for c in cy):.3f}), {below:.2f} s below | "
-                     f"{'yes' if lm >= 1.2 else 'NO'} |")
             for c in cy:
                 if res[c["id"]]["lambda_min"] < 1.2:
                     fails.append(("lambda_min", c, f"λ_O min {res[c['id']]['lambda_min']:.3f}, "
@@ -732,6 +755,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer diag and cycle cases, 60 s cycles")
     ap.add_argument("--cycle-s", type=float, default=None, help="cycle duration [s] (default 300, quick 60)")
     ap.add_argument("--cycles", type=int, default=4, help="random cycles per algorithm (half with noise)")
+    ap.add_argument("--corner-cycles", type=int, default=6,
+                    help="60 s cycles of steps between the envelope's corners per algorithm (half with noise)")
     ap.add_argument("--only", default=None, help="comma list of families: conv,flow,cycle,diag")
     ap.add_argument("--case", type=int, default=None, help="run only this case id (prints its result)")
     ap.add_argument("--check-rig", type=int, default=0, help="cross-check K conv and K cycle cases with the rig")
@@ -740,7 +765,7 @@ def main() -> None:
     a = ap.parse_args()
     algs = ALL_ALGS if a.alg == "all" else a.alg.split(",")
     cycle_s = a.cycle_s or (60.0 if a.quick else 300.0)
-    cases = make_cases(a.seed, a.n, algs, a.quick, cycle_s, a.cycles)
+    cases = make_cases(a.seed, a.n, algs, a.quick, cycle_s, a.cycles, a.corner_cycles)
     if a.only:
         fam = set(a.only.split(","))
         cases_run = [c for c in cases if c["kind"] in fam]
@@ -750,7 +775,8 @@ def main() -> None:
         cases_run = [c for c in cases if c["id"] == a.case]
     argv = "python scripts/outside_eval.py " + " ".join(
         x for x in [f"--seed {a.seed}", f"--n {a.n}", f"--alg {a.alg}", "--quick" if a.quick else "",
-                    f"--cycle-s {a.cycle_s:g}" if a.cycle_s else "", f"--cycles {a.cycles}"] if x)
+                    f"--cycle-s {a.cycle_s:g}" if a.cycle_s else "", f"--cycles {a.cycles}",
+                    f"--corner-cycles {a.corner_cycles}"] if x)
     m = Master(pathlib.Path(a.fmu_dir))
     res: dict[int, dict] = {}
     t_all = time.perf_counter()
