@@ -525,7 +525,9 @@ def q(v: list[float], p: float) -> float:
 
 
 def fmt(x: float, d: int = 2) -> str:
-    return "–" if x is None or (isinstance(x, float) and math.isnan(x)) else ("∞" if x == math.inf else f"{x:.{d}f}")
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "–"
+    return "∞" if x == math.inf else f"{x:.{d}f}"
 
 
 def summary(cases: list[dict], res: dict[int, dict], algs: list[str]) -> list[str]:
@@ -638,7 +640,8 @@ def report(cases: list[dict], res: dict[int, dict], algs: list[str], argv: str) 
         L.append(f"| zero false alarms, constant points (with/without noise) | {len(nfa)}/{len(cv)} runs with alarm, "
                  f"{sum(res[c['id']]['alarm_s'] for c in cv):.2f} s | {'yes' if not nfa else 'NO'} |")
         for c in nfa:
-            fails.append(("FA_constant", c, f"alarm {res[c['id']]['alarm_s']:.2f} s from {res[c['id']]['first_alarm']:.2f} s"))
+            r = res[c["id"]]
+            fails.append(("FA_constant", c, f"alarm {r['alarm_s']:.2f} s from {r['first_alarm']:.2f} s"))
         for noisy, corner in ((False, False), (True, False), (False, True), (True, True)):
             sub = [c for c in cy if (c["noise"] is not None) == noisy and c.get("corners", False) == corner]
             if not sub:
@@ -711,7 +714,8 @@ def report(cases: list[dict], res: dict[int, dict], algs: list[str], argv: str) 
                 bad = [c for c in sb if res[c["id"]]["x_err"] > 0.015 or res[c["id"]]["lam_err"] > 0.08]
                 L.append(f"#10 tracking under an isolated sensor bias (last 3 s mean): "
                          f"{len(sb) - len(bad)}/{len(sb)} within x 0.015 / λ 0.08; worst x "
-                         f"{max(res[c['id']]['x_err'] for c in sb):.4f}, λ {max(res[c['id']]['lam_err'] for c in sb):.3f}")
+                         f"{max(res[c['id']]['x_err'] for c in sb):.4f}, "
+                         f"λ {max(res[c['id']]['lam_err'] for c in sb):.3f}")
                 for c in bad:
                     fails.append(("sensor_tracking", c, f"x err {res[c['id']]['x_err']:.4f}, λ err "
                                   f"{res[c['id']]['lam_err']:.3f}"))
