@@ -43,9 +43,11 @@ fault_sensor_* raised or diagnosis != NONE in a run without fault.
 from __future__ import annotations
 
 import argparse
+import atexit
 import json
 import math
 import pathlib
+import shutil
 import sys
 import tempfile
 import time
@@ -137,8 +139,10 @@ class Master:
 
     def __init__(self, fmu_dir: pathlib.Path) -> None:
         self.tmp = tempfile.mkdtemp(prefix="outside-eval-")
+        atexit.register(shutil.rmtree, self.tmp, True)
         self.c = Fmu(fmu_dir / "AirPathFTC.fmu", "ctrl", self.tmp)
         self.p = Fmu(fmu_dir / "DieselAirPath.fmu", "plant", self.tmp)
+        atexit.register(self.close)
         self.used = False
         self.diag_code = {it.name: (int(it.value) if it.value is not None else i + 1)
                           for i, it in enumerate(self.c.vars["diagnosis"].declaredType.items)}
@@ -146,6 +150,15 @@ class Master:
         # the drifts nu of the residuals: the parameters' start values (getReal is not allowed before
         # the initialization mode)
         self.nu = {r: float(self.c.vars[f"diag_drift[{i}]"].start) for r, i in RES_IDX.items()}
+
+    def close(self) -> None:
+        """Frees both instances and removes the extracted FMUs."""
+        for f in (self.c, self.p):
+            try:
+                f.s.freeInstance()
+            except Exception:  # noqa: BLE001 (already freed or never instantiated)
+                pass
+        shutil.rmtree(self.tmp, ignore_errors=True)
 
     def run(self, alg: str, n_e: np.ndarray, ud: np.ndarray, plant_start: tuple[float, float] | None,
             bumpless: bool, noise_seed: int | None, smoke: bool, faults: dict[str, float]) -> dict:
