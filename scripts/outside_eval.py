@@ -24,6 +24,8 @@ Case families (all drawn from `--seed`):
   u_delta_max)); with and without sensor noise. False alarms, lambda_O min. Plus 60 s
   "corner-step" cycles (`--corner-cycles`): steps every U[1, 3] s between random corners of the
   envelope (1000/2000 rpm x 50/210 mg), the hardest steps the envelope allows.
+* seq   (#9, `--seq K`): 2000 rpm / 50 mg for 10 s, a load step to 210 mg held U[2, 3.2] s, then
+  a speed step to 1000 rpm (the corner-step cycles' false-alarm pattern, alone); smoke limit on.
 * diag  (#10): every class (EGR/VGT flow, leak, EGR/VGT stuck, p_im/p_em/W_c bias), random
   magnitude (docs/diagnosis.md#benchmark ranges, random sign), random onset U[8, 15] s, random
   point, with noise; half with a u_delta step of 30 mg 1 s after the onset (as the benchmark),
@@ -325,7 +327,7 @@ def draw_cycle(rng: np.random.Generator, duration: float, corners: bool = False)
 
 
 def make_cases(seed: int, n: int, algs: list[str], quick: bool, cycle_s: float, cycles: int,
-               corner_cycles: int = 0) -> list[dict]:
+               corner_cycles: int = 0, seq_cases: int = 0) -> list[dict]:
     rng = np.random.default_rng(seed)
     cases = []
 
@@ -357,6 +359,9 @@ def make_cases(seed: int, n: int, algs: list[str], quick: bool, cycle_s: float, 
         for i in range(corner_cycles):
             cases.append(dict(kind="cycle", alg=alg, cycle_seed=int(rng.integers(1 << 30)), dur=60.0,
                               noise=int(rng.integers(1 << 30)) if i % 2 == 0 else None, corners=True))
+        for i in range(seq_cases):
+            cases.append(dict(kind="seq", alg=alg, hold=round(float(rng.uniform(2.0, 3.2)), 2), dur=25.0,
+                              noise=int(rng.integers(1 << 30)) if i % 2 == 1 else None))
         for cls in FAULT_CLASSES:
             for j in range(max(2, n // 4) if quick else max(2, n // 2)):
                 lo, hi = DIAG_RANGES[cls]
@@ -421,6 +426,16 @@ def run_case(m: Master, cs: dict) -> dict:
             sat = r["sat_egr"] if ok_cls == "EGR_FLOW" else r["sat_vgt"]
             out["saturated"] = bool(2 * sat[last].sum() > last.sum())
         return out
+    if k == "seq":
+        n = int(round(cs["dur"] / DT))
+        t = np.arange(n) * DT
+        ne = np.where(t < 10.0 + cs["hold"] - 1e-9, 2000.0, 1000.0)
+        ud = np.where(t < 10.0 - 1e-9, 50.0, 210.0)
+        r = m.run(cs["alg"], ne, ud, None, True, cs["noise"], True, {})
+        a, first = alarms(r)
+        names = sorted(set(m.code_name.get(int(x), "?") for x in r["diag"]) - {"NONE"})
+        return dict(alarm_s=a, first_alarm=first - 10.0 - cs["hold"] if a else math.nan, diagnoses=names,
+                    lambda_min=float(r["lambda_O"].min()))
     if k == "cycle":
         ne, ud, _ = draw_cycle(np.random.default_rng(cs["cycle_seed"]), cs["dur"], cs.get("corners", False))
         r = m.run(cs["alg"], ne, ud, None, True, cs["noise"], True, {})
@@ -591,6 +606,7 @@ def report(cases: list[dict], res: dict[int, dict], algs: list[str], argv: str) 
         fl = [c for c in cases if c["alg"] == alg and c["kind"] == "flow" and c["id"] in res]
         cy = [c for c in cases if c["alg"] == alg and c["kind"] == "cycle" and c["id"] in res]
         dg = [c for c in cases if c["alg"] == alg and c["kind"] == "diag" and c["id"] in res]
+        sq = [c for c in cases if c["alg"] == alg and c["kind"] == "seq" and c["id"] in res]
         L.append("| #9 target | measured | pass |")
         L.append("|---|---|---|")
         for noisy in (False, True):
@@ -669,6 +685,15 @@ def report(cases: list[dict], res: dict[int, dict], algs: list[str], argv: str) 
             for c in nfa:
                 fails.append(("FA_cycle", c, f"alarm {res[c['id']]['alarm_s']:.2f} s, first at "
                               f"{res[c['id']]['first_alarm']:.2f} s"))
+        if sq:
+            nfa = [c for c in sq if res[c["id"]]["alarm_s"] > 0]
+            L.append(f"| zero false alarms, step sequence 2000/50 → 2000/210 (2–3.2 s) → 1000/210 | "
+                     f"{len(nfa)}/{len(sq)} runs, {sum(res[c['id']]['alarm_s'] for c in sq):.2f} s | "
+                     f"{'yes' if not nfa else 'NO'} |")
+            for c in nfa:
+                r = res[c["id"]]
+                fails.append(("FA_seq", c, f"alarm {r['alarm_s']:.2f} s from {r['first_alarm']:+.2f} s after the speed "
+                              f"step, {','.join(r['diagnoses'])}"))
         for corner in (False, True):
             sub = [c for c in cy if c.get("corners", False) == corner]
             if not sub:
@@ -774,6 +799,9 @@ def main() -> None:
     ap.add_argument("--cycles", type=int, default=4, help="random cycles per algorithm (half with noise)")
     ap.add_argument("--corner-cycles", type=int, default=6,
                     help="60 s cycles of steps between the envelope's corners per algorithm (half with noise)")
+    ap.add_argument("--seq", type=int, default=0,
+                    help="step-sequence cases per algorithm: 2000/50 for 10 s, 2000/210 for U[2, 3.2] s, then "
+                    "1000/210 (half with noise)")
     ap.add_argument("--only", default=None, help="comma list of families: conv,flow,cycle,diag")
     ap.add_argument("--case", type=int, default=None, help="run only this case id (prints its result)")
     ap.add_argument("--check-rig", type=int, default=0, help="cross-check K conv and K cycle cases with the rig")
@@ -782,7 +810,7 @@ def main() -> None:
     a = ap.parse_args()
     algs = ALL_ALGS if a.alg == "all" else a.alg.split(",")
     cycle_s = a.cycle_s or (60.0 if a.quick else 300.0)
-    cases = make_cases(a.seed, a.n, algs, a.quick, cycle_s, a.cycles, a.corner_cycles)
+    cases = make_cases(a.seed, a.n, algs, a.quick, cycle_s, a.cycles, a.corner_cycles, a.seq)
     if a.only:
         fam = set(a.only.split(","))
         cases_run = [c for c in cases if c["kind"] in fam]
@@ -793,7 +821,8 @@ def main() -> None:
     argv = "python scripts/outside_eval.py " + " ".join(
         x for x in [f"--seed {a.seed}", f"--n {a.n}", f"--alg {a.alg}", "--quick" if a.quick else "",
                     f"--cycle-s {a.cycle_s:g}" if a.cycle_s else "", f"--cycles {a.cycles}",
-                    f"--corner-cycles {a.corner_cycles}"] if x)
+                    f"--corner-cycles {a.corner_cycles}",
+                    f"--seq {a.seq}" if a.seq else ""] if x)
     m = Master(pathlib.Path(a.fmu_dir))
     res: dict[int, dict] = {}
     t_all = time.perf_counter()
