@@ -57,6 +57,13 @@ pub struct Point {
     pub dwt_dpem: f64,
     /// ∂(W_ei − W_egr,nom)/∂p_im [kg/(s Pa)] (bias sensitivity of r_egr).
     pub degr_dpim: f64,
+    /// Engine speed n_e [rpm] and fuel u_δ [mg/cycle] of the sample: the exogenous inputs the
+    /// plant holds over the following interval (see [`Residuals::update`]).
+    #[serde(default)]
+    pub n_e: f64,
+    /// Fuel u_δ [mg/cycle] of the sample.
+    #[serde(default)]
+    pub u_delta: f64,
 }
 
 /// Compressor power P_c = W_c c_pa T_amb (Π_c^(1−1/γ_a) − 1)/η_c(W_c, Π_c) (K1, K6–K9).
@@ -161,7 +168,22 @@ impl Point {
             dwc_dpim,
             dwt_dpem,
             degr_dpim,
+            n_e: op.n_e,
+            u_delta: op.u_delta,
         }
+    }
+
+    /// This sample as the end of an interval over which the plant held the inputs of `start`:
+    /// W_ei (C1–C2) and W_f (C3) re-evaluated at the start's n_e and u_δ (the other quantities
+    /// depend on measured states only).
+    fn held_from(mut self, p: &Params, c: &ModelConsts, start: &Point) -> Self {
+        if self.n_e != start.n_e {
+            self.w_ei = w_ei(p, c, self.p_im, start.n_e);
+        }
+        if (self.n_e, self.u_delta) != (start.n_e, start.u_delta) {
+            self.w_f = w_f(c, start.u_delta, start.n_e);
+        }
+        self
     }
 }
 
@@ -226,13 +248,20 @@ pub struct Residuals {
 impl Residuals {
     /// One sample: the interval from the previous sample to `pt`, filtered with time constant
     /// `tau`. The first sample only primes the state (the filters start at the first interval).
+    ///
+    /// The exogenous inputs n_e and u_δ are those of the interval's start at both ends: a
+    /// co-simulation master sets the plant's inputs at a communication point and the plant
+    /// holds them over the step (FMI 2.0 co-simulation, zero-order hold of the inputs;
+    /// `docs/diagnosis.md#thresholds`). Evaluated at the sample's own n_e, a speed step of
+    /// 1000 rpm at full load put half the jump of W_ei, about 0.2 kg/s, into one interval of
+    /// r_egr (a false alarm 0.2 s later).
     pub fn update(&mut self, p: &Params, c: &ModelConsts, pt: Point, h: f64, tau: f64) {
         if !self.primed {
             self.prev = pt;
             self.primed = true;
             return;
         }
-        let iv = interval(p, c, &self.prev, &pt, h);
+        let iv = interval(p, c, &self.prev, &pt.held_from(p, c, &self.prev), h);
         self.prev = pt;
         // The residual filters start at 0 (a single interval's equation error is dominated by
         // the differenced noise); the flow filters at the first interval.
@@ -273,6 +302,8 @@ impl Residuals {
             p.dwc_dpim,
             p.dwt_dpem,
             p.degr_dpim,
+            p.n_e,
+            p.u_delta,
         ];
         if !self.r.iter().chain(&self.flows).chain(&self.sens).chain(&pv).all(|v| v.is_finite()) {
             return Err("a diagnosis residual is not finite".to_string());
