@@ -28,12 +28,7 @@ fn no_false_alarm_after_a_full_load_speed_step() {
         let p = Params { algorithm: alg, ..Params::default() };
         for (i, hold) in [2.0, 2.3, 2.6, 2.9, 3.2].into_iter().enumerate() {
             for noise in [None, Some(Noise::realistic(900 + i as u64))] {
-                let cfg = RunConfig {
-                    drive: step_sequence(hold),
-                    noise,
-                    smoke_limit: true,
-                    ..RunConfig::thesis(22.0)
-                };
+                let cfg = RunConfig { drive: step_sequence(hold), noise, smoke_limit: true, ..RunConfig::thesis(22.0) };
                 let tr = run_cfg(&p, &cfg).unwrap();
                 if let Some(s) = first_alarm(&tr) {
                     fails.push(format!(

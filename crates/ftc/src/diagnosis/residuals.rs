@@ -57,13 +57,10 @@ pub struct Point {
     pub dwt_dpem: f64,
     /// ∂(W_ei − W_egr,nom)/∂p_im [kg/(s Pa)] (bias sensitivity of r_egr).
     pub degr_dpim: f64,
-    /// Engine speed n_e [rpm] and fuel u_δ [mg/cycle] of the sample: the exogenous inputs the
-    /// plant holds over the following interval (see [`Residuals::update`]).
+    /// Engine speed n_e [rpm] of the sample: the plant holds it over the following interval
+    /// (see [`Residuals::update`]).
     #[serde(default)]
     pub n_e: f64,
-    /// Fuel u_δ [mg/cycle] of the sample.
-    #[serde(default)]
-    pub u_delta: f64,
 }
 
 /// Compressor power P_c = W_c c_pa T_amb (Π_c^(1−1/γ_a) − 1)/η_c(W_c, Π_c) (K1, K6–K9).
@@ -169,19 +166,14 @@ impl Point {
             dwt_dpem,
             degr_dpim,
             n_e: op.n_e,
-            u_delta: op.u_delta,
         }
     }
 
-    /// This sample as the end of an interval over which the plant held the inputs of `start`:
-    /// W_ei (C1–C2) and W_f (C3) re-evaluated at the start's n_e and u_δ (the other quantities
-    /// depend on measured states only).
+    /// This sample as the end of an interval over which the plant held the engine speed of
+    /// `start`: W_ei (C1–C2, a function of p_im and n_e only) re-evaluated at the start's n_e.
     fn held_from(mut self, p: &Params, c: &ModelConsts, start: &Point) -> Self {
         if self.n_e != start.n_e {
             self.w_ei = w_ei(p, c, self.p_im, start.n_e);
-        }
-        if (self.n_e, self.u_delta) != (start.n_e, start.u_delta) {
-            self.w_f = w_f(c, start.u_delta, start.n_e);
         }
         self
     }
@@ -249,12 +241,15 @@ impl Residuals {
     /// One sample: the interval from the previous sample to `pt`, filtered with time constant
     /// `tau`. The first sample only primes the state (the filters start at the first interval).
     ///
-    /// The exogenous inputs n_e and u_δ are those of the interval's start at both ends: a
-    /// co-simulation master sets the plant's inputs at a communication point and the plant
-    /// holds them over the step (FMI 2.0 co-simulation, zero-order hold of the inputs;
-    /// `docs/diagnosis.md#thresholds`). Evaluated at the sample's own n_e, a speed step of
-    /// 1000 rpm at full load put half the jump of W_ei, about 0.2 kg/s, into one interval of
-    /// r_egr (a false alarm 0.2 s later).
+    /// W_ei uses the engine speed of the interval's start at both ends: a co-simulation master
+    /// sets the plant's inputs at a communication point and the plant holds them over the step
+    /// (FMI 2.0 co-simulation: inputs constant over a step without input derivatives), so over
+    /// [t_{k−1}, t_k] the cylinders ran at n_e(t_{k−1}). Evaluated at each sample's own n_e, a
+    /// 1000 rpm speed step at full load put half the jump of W_ei, about 0.2 kg/s, into one
+    /// interval of r_egr and a false alarm 0.2 s later (`docs/diagnosis.md#thresholds`). W_f
+    /// keeps the trapezoidal mean: it enters W_t together with the terms of the measured T_em,
+    /// which is one input behind at the interval's start as well (holding it too raised the
+    /// fault-free maximum of r_turbo, measured by the `diag_thresholds` example).
     pub fn update(&mut self, p: &Params, c: &ModelConsts, pt: Point, h: f64, tau: f64) {
         if !self.primed {
             self.prev = pt;
@@ -303,14 +298,51 @@ impl Residuals {
             p.dwt_dpem,
             p.degr_dpim,
             p.n_e,
-            p.u_delta,
         ];
         if !self.r.iter().chain(&self.flows).chain(&self.sens).chain(&pv).all(|v| v.is_finite()) {
             return Err("a diagnosis residual is not finite".to_string());
         }
-        if self.primed && !(p.k2 > 0.0 && p.psi_t > 0.0) {
+        // n_e as the operating point clamps it (controller/measure.rs).
+        if self.primed && !(p.k2 > 0.0 && p.psi_t > 0.0 && (500.0..=2000.0).contains(&p.n_e)) {
             return Err("the diagnosis residual generator holds a non-physical sample".to_string());
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A step of n_e between two samples of the same measured state: the plant ran the whole
+    /// interval at the old speed, so the interval's equations equal those of a sample held
+    /// (the W_ei of the new speed at the interval's end gave r_egr a kick of half its jump).
+    #[test]
+    fn a_speed_step_is_held_over_its_interval() {
+        let p = Params::default();
+        let c = ModelConsts::new(&p);
+        let op = Operating {
+            n_e: 2000.0,
+            u_delta: 210.0,
+            p_im: 2.6e5,
+            p_em: 3.0e5,
+            W_c: 0.25,
+            omega_t: 8000.0,
+            T_em: 900.0,
+        };
+        let at = |n_e: f64| Point::new(&p, &c, &Operating { n_e, ..op }, 60.0, 40.0, [0.0; 2], false);
+        let run = |second: Point| {
+            let mut r = Residuals::default();
+            r.update(&p, &c, at(2000.0), 0.01, 0.2);
+            r.update(&p, &c, second, 0.01, 0.2);
+            r
+        };
+        let (held, step) = (run(at(2000.0)), run(at(1000.0)));
+        assert!((at(2000.0).w_ei - at(1000.0).w_ei).abs() > 0.1, "the step changes W_ei");
+        assert_eq!(held.r[3].to_bits(), step.r[3].to_bits(), "{} vs {}", held.r[3], step.r[3]);
+        assert_eq!(step.prev.n_e, 1000.0);
+        assert!(step.check().is_ok());
+        let bad = Residuals { prev: Point { n_e: 0.0, ..step.prev }, ..step };
+        assert!(bad.check().is_err(), "a restored sample outside the n_e clamp");
     }
 }
