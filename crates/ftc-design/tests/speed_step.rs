@@ -7,7 +7,7 @@
 
 use ftc::{Algorithm, Params};
 use ftc_design::diag_bench::first_alarm;
-use ftc_design::sim::{Drive, FastCycle, Noise, RunConfig, Segment, run_cfg};
+use ftc_design::sim::{Drive, FastCycle, Noise, Rng, RunConfig, Segment, run_cfg};
 
 /// The step sequence with the load step held `hold` seconds.
 pub fn step_sequence(hold: f64) -> Drive {
@@ -38,6 +38,51 @@ fn no_false_alarm_after_a_full_load_speed_step() {
                         s.t,
                         s.t - 10.0 - hold,
                         s.diag_r
+                    ));
+                }
+            }
+        }
+    }
+    assert!(fails.is_empty(), "{} false alarms:\n{}", fails.len(), fails.join("\n"));
+}
+
+/// Regression: steps between random corners of the envelope every 1–3 s (the corner-step cycles
+/// of `scripts/outside_eval.py --corner-cycles`), smoke limit on, all seven algorithms, with and
+/// without noise. A step 1000 → 2000 rpm at 50 mg pulls p_im below its measurement clamp while
+/// the turbo lags; the residuals of the clamped samples alarmed (PI, seed 10) before intervals
+/// with a clamped pressure were held (docs/diagnosis.md#thresholds).
+#[test]
+fn no_false_alarm_on_corner_step_cycles() {
+    let corners = [(1000.0, 50.0), (1000.0, 210.0), (2000.0, 50.0), (2000.0, 210.0)];
+    let mut fails = vec![];
+    for seed in 0..12u64 {
+        let mut r = Rng::new(seed);
+        let mut cur = corners[(r.next_u64() % 4) as usize];
+        let mut segs = vec![Segment { t0: 0.0, from: cur, to: cur, ramp: 0.0 }];
+        let mut t = 5.0;
+        while t < 60.0 {
+            let to = corners[(r.next_u64() % 4) as usize];
+            segs.push(Segment { t0: t, from: cur, to, ramp: 0.0 });
+            cur = to;
+            t += r.range(1.0, 3.0);
+        }
+        for alg in Algorithm::ALL {
+            for noise in [None, Some(Noise::realistic(seed + 77))] {
+                let p = Params { algorithm: alg, ..Params::default() };
+                let drive = Drive::Fast(FastCycle { segments: segs.clone() });
+                let cfg = RunConfig { drive, smoke_limit: true, noise, ..RunConfig::thesis(60.0) };
+                let tr = run_cfg(&p, &cfg).unwrap();
+                if let Some(x) = first_alarm(&tr) {
+                    let seg = segs.iter().rev().find(|s| s.t0 <= x.t).unwrap();
+                    fails.push(format!(
+                        "seed {seed} {alg:?} noise {}: {:?} at {:.2} s ({:+.2} s after {:?} -> {:?}), r {:?}",
+                        noise.is_some(),
+                        x.diagnosis,
+                        x.t,
+                        x.t - seg.t0,
+                        seg.from,
+                        seg.to,
+                        x.diag_r
                     ));
                 }
             }

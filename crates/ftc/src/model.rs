@@ -210,6 +210,12 @@ impl Reduced {
     }
 }
 
+/// Lower clamps of the measured p_im and p_em relative to p_amb
+/// (docs/controller.md#measurement-clamps).
+pub const P_IM_MIN_REL: f64 = 1.005;
+/// See [`P_IM_MIN_REL`].
+pub const P_EM_MIN_REL: f64 = 1.001;
+
 /// Measured signals the reduced model is scheduled on.
 #[allow(non_snake_case)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]

@@ -5,15 +5,15 @@
 use airpath::Params as PlantParams;
 
 use super::{Controller, Measurements};
-use crate::model::Operating;
+use crate::model::{Operating, P_EM_MIN_REL, P_IM_MIN_REL};
 
 /// Measured signals after the safety clamps of docs/controller.md#measurement-clamps.
 pub(super) fn sanitise(pp: &PlantParams, y: &Measurements) -> Operating {
     Operating {
         n_e: y.n_e.clamp(500.0, 2000.0),
         u_delta: y.u_delta.clamp(1.0, 250.0),
-        p_im: y.p_im.max(1.005 * pp.p_amb),
-        p_em: y.p_em.max(1.001 * pp.p_amb),
+        p_im: y.p_im.max(P_IM_MIN_REL * pp.p_amb),
+        p_em: y.p_em.max(P_EM_MIN_REL * pp.p_amb),
         W_c: y.W_c.max(1e-3),
         omega_t: y.omega_t.max(500.0),
         T_em: y.T_em.clamp(300.0, 1500.0),

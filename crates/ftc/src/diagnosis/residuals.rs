@@ -10,7 +10,7 @@
 use airpath::Params;
 use serde::{Deserialize, Serialize};
 
-use crate::model::{ModelConsts, Operating, compressor_flow, eta_c, eta_tm, w_ei, w_f};
+use crate::model::{ModelConsts, Operating, P_EM_MIN_REL, P_IM_MIN_REL, compressor_flow, eta_c, eta_tm, w_ei, w_f};
 
 /// Number of residuals.
 pub const N_RES: usize = 5;
@@ -61,6 +61,10 @@ pub struct Point {
     /// (see [`Residuals::update`]).
     #[serde(default)]
     pub n_e: f64,
+    /// A pressure was at its measurement clamp (`controller/measure.rs`): the sample lies
+    /// outside the domain of the model's maps (see [`Residuals::update`]).
+    #[serde(default)]
+    pub clamped: bool,
 }
 
 /// Compressor power P_c = W_c c_pa T_amb (Π_c^(1−1/γ_a) − 1)/η_c(W_c, Π_c) (K1, K6–K9).
@@ -166,6 +170,7 @@ impl Point {
             dwt_dpem,
             degr_dpim,
             n_e: op.n_e,
+            clamped: op.p_im <= P_IM_MIN_REL * p.p_amb || op.p_em <= P_EM_MIN_REL * p.p_amb,
         }
     }
 
@@ -250,8 +255,14 @@ impl Residuals {
     /// keeps the trapezoidal mean: it enters W_t together with the terms of the measured T_em,
     /// which is one input behind at the interval's start as well (holding it too raised the
     /// fault-free maximum of r_turbo, measured by the `diag_thresholds` example).
+    ///
+    /// An interval with a pressure at its measurement clamp at either end carries no
+    /// information: the true pressure is below the clamp (p_im under ambient while the turbo
+    /// lags a speed step up at low load), Δp and the maps at the clamped value are wrong by an
+    /// unknown amount (measured: r_egr +0.015 kg/s, r_turbo −0.015 kg/s after a 1000 → 2000
+    /// rpm step at 50 mg). The filters hold their values over it.
     pub fn update(&mut self, p: &Params, c: &ModelConsts, pt: Point, h: f64, tau: f64) {
-        if !self.primed {
+        if !self.primed || pt.clamped || self.prev.clamped {
             self.prev = pt;
             self.primed = true;
             return;
@@ -344,5 +355,27 @@ mod tests {
         assert!(step.check().is_ok());
         let bad = Residuals { prev: Point { n_e: 0.0, ..step.prev }, ..step };
         assert!(bad.check().is_err(), "a restored sample outside the n_e clamp");
+    }
+
+    /// An interval with p_im at its clamp holds the filters (and the one after it, which starts
+    /// at the clamped sample); the next one updates them again.
+    #[test]
+    fn an_interval_at_the_pressure_clamp_holds_the_filters() {
+        let p = Params::default();
+        let c = ModelConsts::new(&p);
+        let op =
+            Operating { n_e: 2000.0, u_delta: 50.0, p_im: 1.2e5, p_em: 1.4e5, W_c: 0.15, omega_t: 5000.0, T_em: 700.0 };
+        let at = |p_im: f64| Point::new(&p, &c, &Operating { p_im, ..op }, 10.0, 60.0, [0.0; 2], false);
+        let mut r = Residuals::default();
+        r.update(&p, &c, at(1.2e5), 0.01, 0.2);
+        r.update(&p, &c, at(1.19e5), 0.01, 0.2);
+        let before = (r.r, r.flows);
+        let clamp = P_IM_MIN_REL * p.p_amb;
+        assert!(at(clamp).clamped && !at(1.19e5).clamped);
+        r.update(&p, &c, at(clamp), 0.01, 0.2);
+        r.update(&p, &c, at(1.18e5), 0.01, 0.2);
+        assert_eq!((r.r, r.flows), before, "held over both intervals touching the clamped sample");
+        r.update(&p, &c, at(1.17e5), 0.01, 0.2);
+        assert_ne!(r.r, before.0);
     }
 }
