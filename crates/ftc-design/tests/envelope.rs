@@ -6,7 +6,7 @@
 use airpath::Faults;
 use ftc::{Algorithm, Params};
 use ftc_design::sim::{
-    Drive, FastCycle, Noise, RunConfig, Sample, convergence_time, flagged_time, run_cfg, settled_p2p,
+    Drive, FastCycle, Noise, RunConfig, Sample, Segment, convergence_time, flagged_time, run_cfg, settled_p2p,
 };
 
 const ALGS: [Algorithm; 3] = [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE, Algorithm::VGSTA];
@@ -145,6 +145,36 @@ fn fast_cycle_smoke_limit_and_no_false_alarm() {
         let cfg = RunConfig { drive: Drive::Fast(cyc.clone()), ..RunConfig::thesis(300.0) };
         let tr = run_cfg(&p, &cfg).unwrap();
         assert!(tr.iter().any(|s| s.lambda < 1.0), "{alg:?}: the cycle does not need the limit");
+    }
+}
+
+/// The smoke limit at the hardest steps the envelope allows: from each corner of the envelope
+/// (1000/2000 rpm × 50/210 mg) to each other corner and back, with sensor noise, λ_O ≥ 1.2 at
+/// every sample. Before the limit predicted the coming sample (`ftc::smoke`), λ_O fell to
+/// 1.193 one sample after the step from 1000 rpm / 50 mg to 2000 rpm / 210 mg.
+#[test]
+fn smoke_limit_holds_at_corner_steps() {
+    let corners = [(1000.0, 50.0), (1000.0, 210.0), (2000.0, 50.0), (2000.0, 210.0)];
+    for alg in [Algorithm::STA, Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE, Algorithm::PI] {
+        let p = Params { algorithm: alg, ..Params::default() };
+        for (i, &a) in corners.iter().enumerate() {
+            for &b in &corners[i + 1..] {
+                let segments = vec![
+                    Segment { t0: 0.0, from: a, to: a, ramp: 0.0 },
+                    Segment { t0: 6.0, from: a, to: b, ramp: 0.0 },
+                    Segment { t0: 9.0, from: b, to: a, ramp: 0.0 },
+                ];
+                let cfg = RunConfig {
+                    drive: Drive::Fast(FastCycle { segments }),
+                    noise: Some(Noise::realistic(3)),
+                    smoke_limit: true,
+                    ..RunConfig::thesis(12.0)
+                };
+                let tr = run_cfg(&p, &cfg).unwrap();
+                let worst = tr.iter().min_by(|x, y| x.lambda.total_cmp(&y.lambda)).unwrap();
+                assert!(worst.lambda >= 1.2, "{alg:?} {a:?} <-> {b:?}: λ_O {} at {} s", worst.lambda, worst.t);
+            }
+        }
     }
 }
 

@@ -13,7 +13,13 @@
 //! from the intake balance (W_ei − W_c + ṗ_im/k1, the leak estimator's `w_egr_meas`). Each state
 //! is advanced by the exact solution of its linear equation over one sample (stable at any
 //! sample period). The limit is u_δ,max = W_ei X̂_Oim / (λ_min (O/F)_s) / (n_cyl 1e-6/120 · n_e)
-//! with the smaller of X̂_Oim now and one sample ahead.
+//! with the smaller of W_ei X̂_Oim now and at the end of the coming sample, over which the fuel
+//! acts: there, p_im is predicted by the intake balance (plant D1) with the cylinder flow at the
+//! new speed and the larger of the measured and the valve model's EGR flow (plant E5 at the
+//! acting position), and X̂_Oim with that EGR flow. After a step of n_e the cylinders draw more
+//! than the compressor delivers and the EGR flow surges before the measured signals show it: a
+//! limit from the present values alone let λ_O fall to 1.19 one sample after a step from
+//! 1000 rpm / 50 mg to 2000 rpm / 210 mg (test `smoke_limit_holds_at_corner_steps`).
 
 use airpath::Params as PlantParams;
 use serde::{Deserialize, Serialize};
@@ -50,6 +56,8 @@ pub struct Flows {
     pub w_ei: f64,
     /// EGR flow [kg/s] (≥ 0).
     pub w_egr: f64,
+    /// EGR flow over the coming sample [kg/s] (≥ 0), for the one-sample-ahead prediction.
+    pub w_egr_next: f64,
     /// Fuel flow [kg/s].
     pub w_f: f64,
     /// Intake pressure [Pa].
@@ -64,6 +72,7 @@ impl OxygenObserver {
     /// One sample of length `h`; the first call starts at the steady state of the flows.
     pub fn update(&mut self, pp: &PlantParams, c: &ModelConsts, f: &Flows, h: f64) {
         let (w_c, w_egr, w_f) = (f.w_c.max(1e-4), f.w_egr.max(0.0), f.w_f.max(0.0));
+        let w_egr_next = if f.w_egr_next.is_finite() { f.w_egr_next.max(0.0) } else { w_egr };
         let w_ei = f.w_ei.max(1e-4);
         let w_eo = w_ei + w_f;
         if !(self.primed && self.x_oim.is_finite() && self.x_oem.is_finite()) {
@@ -86,15 +95,17 @@ impl OxygenObserver {
         self.x_oem += (1.0 - (-r_e * h).exp()) * (x_oe - self.x_oem);
         self.x_oim = self.x_oim.clamp(0.0, pp.X_Oc);
         self.x_oem = self.x_oem.clamp(0.0, pp.X_Oc);
-        // One sample ahead with the same flows: the limit holds over the coming sample too.
-        let x_inf_n = (w_egr * self.x_oem + w_c * pp.X_Oc) / (w_egr + w_c);
-        self.x_oim_next = (self.x_oim + (1.0 - (-r_i * h).exp()) * (x_inf_n - self.x_oim)).clamp(0.0, pp.X_Oc);
+        // One sample ahead with the coming sample's EGR flow: the limit holds over it too.
+        let r_n = c.k1 / f.p_im.max(1.0) * (w_egr_next + w_c);
+        let x_inf_n = (w_egr_next * self.x_oem + w_c * pp.X_Oc) / (w_egr_next + w_c);
+        self.x_oim_next = (self.x_oim + (1.0 - (-r_n * h).exp()) * (x_inf_n - self.x_oim)).clamp(0.0, pp.X_Oc);
     }
 
-    /// The smoke limit [mg/cycle] for the cylinder flow `w_ei` at speed `n_e`.
-    /// The limit aims at λ_min (1 + [`MARGIN`]).
-    pub fn u_delta_max(&self, c: &ModelConsts, w_ei: f64, n_e: f64, lambda_min: f64) -> f64 {
-        let w_f_max = w_ei.max(0.0) * self.x_oim.min(self.x_oim_next) / (lambda_min * (1.0 + MARGIN) * c.of_s);
+    /// The smoke limit [mg/cycle] for the cylinder flow `w_ei` now and `w_ei_next` at the end of
+    /// the coming sample, at speed `n_e`. The limit aims at λ_min (1 + [`MARGIN`]).
+    pub fn u_delta_max(&self, c: &ModelConsts, w_ei: f64, w_ei_next: f64, n_e: f64, lambda_min: f64) -> f64 {
+        let air = (w_ei.max(0.0) * self.x_oim).min(w_ei_next.max(0.0) * self.x_oim_next);
+        let w_f_max = air / (lambda_min * (1.0 + MARGIN) * c.of_s);
         (w_f_max / (c.wf_k * n_e.max(1.0))).clamp(0.0, U_DELTA_MAX_CAP)
     }
 
@@ -132,6 +143,7 @@ mod tests {
             w_c: s.W_c,
             w_ei,
             w_egr: w_ei - s.W_c,
+            w_egr_next: w_ei - s.W_c,
             w_f: crate::model::w_f(&c, 120.0, 1500.0),
             p_im: s.p_im,
             p_em: s.p_em,
@@ -143,7 +155,7 @@ mod tests {
         }
         let lam = w_ei * o.x_oim / (f.w_f * c.of_s);
         assert!((lam - s.lambda_O).abs() < 0.01 * s.lambda_O, "observer λ {lam}, plant {}", s.lambda_O);
-        let lim = o.u_delta_max(&c, w_ei, 1500.0, s.lambda_O);
+        let lim = o.u_delta_max(&c, w_ei, w_ei, 1500.0, s.lambda_O);
         assert!((lim * (1.0 + MARGIN) - 120.0).abs() < 1.5, "{lim}");
     }
 }

@@ -16,6 +16,8 @@ pub(super) struct Monitor {
     pub gated: bool,
     /// Cylinder in-flow W_ei at the operating point [kg/s].
     pub wei: f64,
+    /// W_ei predicted at the end of the coming sample (the smoke limit's, `crate::smoke`) [kg/s].
+    pub wei_next: f64,
     /// Nominal valve flow at the replica (acting) position [kg/s].
     pub w_nom_act: f64,
     /// The diagnosis output of this sample.
@@ -63,10 +65,19 @@ impl Controller {
             self.det.clear(1);
         }
         self.replica.step(a.pe.pos, h);
+        // The coming sample (smoke limit, `crate::smoke`): p_im at its end from the intake
+        // balance (plant D1) with the valve model's EGR flow at the position acting then (the
+        // measured balance lags it, and right after a step of n_e it is evaluated with the new
+        // cylinder flow for the past interval), and for the oxygen the larger of the two.
+        let w_model = egr_flow(pp, self.replica.position(), op.p_im, op.p_em, op.T_em);
+        let w_egr_next = self.leak.w_egr_meas.max(w_model);
+        let p_im_next = (op.p_im + h * self.consts.k1 * (op.W_c + w_model - wei)).clamp(0.5 * op.p_im, op.p_im);
+        let wei_next = w_ei(pp, &self.consts, p_im_next, op.n_e);
         let flows = Flows {
             w_c: op.W_c,
             w_ei: wei,
             w_egr: self.leak.w_egr_meas,
+            w_egr_next,
             w_f: crate::model::w_f(&self.consts, op.u_delta, op.n_e),
             p_im: op.p_im,
             p_em: op.p_em,
@@ -86,6 +97,6 @@ impl Controller {
                 self.det.clear(0);
             }
         }
-        Monitor { gated, wei, w_nom_act, dg }
+        Monitor { gated, wei, wei_next, w_nom_act, dg }
     }
 }
