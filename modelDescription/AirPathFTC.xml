@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{daebb582-9314-4856-bd75-3d8f09af4b9f}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{b8eaf2ea-f74a-87e9-1426-97d9ce3ddb41}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -405,6 +405,33 @@
     </ScalarVariable>
     <ScalarVariable name="turbo_hold" valueReference="393" description="In a set-point transient the fault estimates hold while the turbo-speed correction exceeds this (relative to p_em_ref)" causality="parameter" variability="fixed">
       <Real min="0" max="0.5" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="air_on" valueReference="394" description="Air priority at start-up: with the turbo speed more than this below omega_t_ref (relative) the EGR is held closed (0 = off)" causality="parameter" variability="fixed">
+      <Real min="0" max="0.9" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="air_off" valueReference="395" description="Air priority: release once the turbo-speed lag is below this (relative to omega_t_ref)" causality="parameter" variability="fixed">
+      <Real min="0" max="0.9" start="0.02"/>
+    </ScalarVariable>
+    <ScalarVariable name="air_stall" valueReference="396" description="Air priority: release once the turbo-speed lag has not fallen for this long" causality="parameter" variability="fixed">
+      <Real unit="s" min="0" max="30" start="0.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="air_rate" valueReference="399" description="Air priority: the fall of the turbo-speed lag per second that counts as progress" causality="parameter" variability="fixed">
+      <Real unit="1/s" min="0" max="1" start="0.02"/>
+    </ScalarVariable>
+    <ScalarVariable name="air_max" valueReference="397" description="Air priority: longest hold of the EGR" causality="parameter" variability="fixed">
+      <Real unit="s" min="0" max="30" start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="air_lam" valueReference="387" description="Air priority: release once the fresh air per fuel is this times lambda_O_ref (0 = never)" causality="parameter" variability="fixed">
+      <Real min="0" max="2" start="1.04"/>
+    </ScalarVariable>
+    <ScalarVariable name="air_share" valueReference="388" description="Air priority: armed only if the set-point EGR flow is less than this share of the exhaust flow (0 = always)" causality="parameter" variability="fixed">
+      <Real min="0" max="1" start="0.33"/>
+    </ScalarVariable>
+    <ScalarVariable name="air_wc" valueReference="389" description="Air priority: after the hold the W_c reference is lowered by this times the relative turbo-speed lag" causality="parameter" variability="fixed">
+      <Real min="0" max="3" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="air_handover" valueReference="398" description="Air priority: the W_c reference follows the measured W_c during the hold (bumpless release)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
     </ScalarVariable>
     <ScalarVariable name="diag_tau" valueReference="370" description="Diagnosis residual filter time constant (docs/diagnosis.md)" causality="parameter" variability="fixed">
       <Real unit="s" min="0.02" max="2" start="0.2"/>

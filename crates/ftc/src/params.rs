@@ -208,6 +208,41 @@ fmi2::parameters! {
         /// exceeds this (relative to p_em^d) [-].
         turbo_hold: f64 = 0.01, "In a set-point transient the fault estimates hold while the turbo-speed correction exceeds this (relative to p_em_ref)" =>
             real 393 "turbo_hold" [turbo_hold] (None, range::TURBO_MAX) "";
+        /// Air priority (docs/controller.md#air-priority): at the first sample, with the turbo
+        /// speed more than `air_on` below ω_t^d (relative) and the set-point EGR flow less than
+        /// `air_share` of the exhaust flow, the EGR is held closed until the lag is below
+        /// `air_off`, the fresh air suffices (`air_lam`), the lag stalls (`air_stall`,
+        /// `air_rate`) or `air_max` has passed; 0 = off [-].
+        air_on: f64 = 0.1, "Air priority at start-up: with the turbo speed more than this below omega_t_ref (relative) the EGR is held closed (0 = off)" =>
+            real 394 "air_on" [air_on] (None, range::AIR_LAG) "";
+        /// Release of the air priority once the turbo-speed lag is below this [-].
+        air_off: f64 = 0.02, "Air priority: release once the turbo-speed lag is below this (relative to omega_t_ref)" =>
+            real 395 "air_off" [air_off] (None, range::AIR_LAG) "";
+        /// Release of the air priority once the lag has not reached a new minimum (falling by
+        /// at least `air_rate` per second) for this long [s].
+        air_stall: f64 = 0.5, "Air priority: release once the turbo-speed lag has not fallen for this long" =>
+            real 396 "air_stall" [air_stall] (Some("s"), range::AIR_TIME) "";
+        /// The fall of the turbo-speed lag per second that counts as a new minimum [1/s].
+        air_rate: f64 = 0.02, "Air priority: the fall of the turbo-speed lag per second that counts as progress" =>
+            real 399 "air_rate" [air_rate] (Some("1/s"), range::AIR_RATE) "";
+        /// Longest hold of the air priority [s].
+        air_max: f64 = 3.0, "Air priority: longest hold of the EGR" =>
+            real 397 "air_max" [air_max] (Some("s"), range::AIR_TIME) "";
+        /// Release of the air priority once the fresh air per fuel W_c/(AFs·W_f) is this times
+        /// λ_O^d; 0 = never [-].
+        air_lam: f64 = 1.04, "Air priority: release once the fresh air per fuel is this times lambda_O_ref (0 = never)" =>
+            real 387 "air_lam" [air_lam] (None, range::AIR_LAM) "";
+        /// The air priority is armed only if the set-point EGR flow is less than this share of
+        /// the exhaust flow W_ei + W_f; 0 = always [-].
+        air_share: f64 = 0.33, "Air priority: armed only if the set-point EGR flow is less than this share of the exhaust flow (0 = always)" =>
+            real 388 "air_share" [air_share] (None, range::AIR_SHARE) "";
+        /// After an air-priority hold, W_c^d is lowered by the factor 1 − `air_wc`·ℓ (ℓ the
+        /// turbo-speed correction's lag) until the next set-point step [-].
+        air_wc: f64 = 1.0, "Air priority: after the hold the W_c reference is lowered by this times the relative turbo-speed lag" =>
+            real 389 "air_wc" [air_wc] (None, range::AIR_WC) "";
+        /// Air priority: the W_c reference follows the measured W_c during the hold [-].
+        air_handover: bool = true, "Air priority: the W_c reference follows the measured W_c during the hold (bumpless release)" =>
+            flag 398 "air_handover" [air_handover] () "";
         diag_tau: f64 = crate::diagnosis::Tuning::DEFAULT.tau, "Diagnosis residual filter time constant (docs/diagnosis.md)" =>
             real 370 "diag_tau" [diag_tau] (Some("s"), range::DIAG_TAU) "";
         diag_drift: [f64; 5] = crate::diagnosis::Tuning::DEFAULT.drift, "Diagnosis CUSUM drift of" =>
@@ -312,6 +347,18 @@ pub mod range {
     pub const BUMPLESS_V_MAX: Range = (1e-3, 1e3);
     /// `boost_floor`.
     pub const BOOST_FLOOR: Range = (0.0, 1.0);
+    /// Air-priority turbo-speed lags (relative to ω_t^d).
+    pub const AIR_LAG: Range = (0.0, 0.9);
+    /// Air-priority times [s].
+    pub const AIR_TIME: Range = (0.0, 30.0);
+    /// `air_rate` [1/s].
+    pub const AIR_RATE: Range = (0.0, 1.0);
+    /// `air_lam` (0 = never).
+    pub const AIR_LAM: Range = (0.0, 2.0);
+    /// `air_share` (0 = always).
+    pub const AIR_SHARE: Range = (0.0, 1.0);
+    /// `air_wc`.
+    pub const AIR_WC: Range = (0.0, 3.0);
     /// `turbo_k`.
     pub const TURBO_K: Range = (0.0, 5.0);
     /// `turbo_max`.

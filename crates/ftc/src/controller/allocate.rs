@@ -68,7 +68,12 @@ impl Controller {
         // The law's slew-rate box is around its own last command, without the diagnosis'
         // active-test offset (docs/diagnosis.md#active-test).
         let off = self.diag.probe_applied();
-        let (elo, ehi) = rate_box(p.u_egr_min, p.u_egr_max, self.out.u_egr - off[0], p.rate_egr, self.started, h);
+        let (elo, mut ehi) = rate_box(p.u_egr_min, p.u_egr_max, self.out.u_egr - off[0], p.rate_egr, self.started, h);
+        // Air priority (docs/controller.md#air-priority): the EGR closes as fast as its slew
+        // limit allows and counts as saturated, so that the VGT alone serves the p_em row.
+        if self.air.active {
+            ehi = ehi.min(p.u_egr_min).max(elo);
+        }
         let (vlo, vhi) = rate_box(p.u_vgt_min, p.u_vgt_max, self.out.u_vgt - off[1], p.rate_vgt, self.started, h);
         let inv_e = |w: f64| egr_position(pp, w, op.p_im, op.p_em, op.T_em, elo, ehi);
         let inv_v = |w: f64| vgt_position(pp, w, op.p_em, op.T_em, vlo, vhi);

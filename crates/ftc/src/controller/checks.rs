@@ -91,7 +91,7 @@ impl Controller {
         let o = &self.out;
         let f = &self.filt;
         let r = &self.prev_raw;
-        let named: [(&str, f64); 49] = [
+        let named: [(&str, f64); 52] = [
             ("u_egr", o.u_egr),
             ("u_vgt", o.u_vgt),
             ("lambda_O_ref", o.lambda_O_ref),
@@ -141,6 +141,9 @@ impl Controller {
             ("oxygen observer X_Oim", self.o2.x_oim),
             ("oxygen observer X_Oem", self.o2.x_oem),
             ("oxygen observer X_Oim one sample ahead", self.o2.x_oim_next),
+            ("air priority lowest deficit", self.air.d_min),
+            ("air priority time of the lowest deficit", self.air.t_min),
+            ("air priority start", self.air.t_arm),
         ];
         if let Some((n, v)) = named.iter().find(|(_, v)| !v.is_finite()) {
             return Err(format!("{n} = {v} is not finite"));

@@ -42,6 +42,7 @@ mod reference;
 
 pub use checks::check_plant;
 pub use io::{Measurements, Output};
+use reference::AirHold;
 
 /// The controller state (everything serialisable for FMU snapshots; no heap).
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -69,6 +70,8 @@ pub struct Controller {
     /// Prefiltered turbo speed at the set-point ω_t^d [rad/s] (turbo-speed correction).
     omega_f: f64,
     prev_sat: [i8; 2],
+    /// Air priority (docs/controller.md#air-priority).
+    air: AirHold,
     /// The fault estimates adapt only once the start-up transient is over (the detection gate
     /// has opened once): far from the set-point the reduced model's error would be learnt as a
     /// fault and then decay slowly.
@@ -115,6 +118,7 @@ impl Controller {
             op_f: [0.0; 2],
             omega_f: 0.0,
             prev_sat: [0; 2],
+            air: AirHold::default(),
             adapting: false,
             o2: OxygenObserver::default(),
             out,

@@ -60,6 +60,44 @@ pub(super) fn lags(p: &Params, raw: &Targets, f: &Prefilter) -> bool {
     ((raw.W_c - f.y[0]) / raw.W_c).abs() > p.fdi_gate_rel || ((raw.p_em - f.y[1]) / raw.p_em).abs() > p.fdi_gate_rel
 }
 
+/// Air priority state (docs/controller.md#air-priority): whether the EGR is held closed,
+/// whether a hold took place since the last set-point step, the lowest turbo-speed lag of the
+/// hold and when it was reached, and when the hold began.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub(super) struct AirHold {
+    pub active: bool,
+    pub armed: bool,
+    pub d_min: f64,
+    pub t_min: f64,
+    pub t_arm: f64,
+}
+
+impl AirHold {
+    /// One sample at `t` with the relative turbo-speed lag `d` = 1 − ω_t/ω_t^d (against the
+    /// unfiltered set-point). The first sample (`first`) arms the hold if `arm` and `d` >
+    /// `air_on` (> 0); a set-point step (`step`) ends it. A hold ends once `air_ok` (enough
+    /// fresh air), once `d` < `air_off`, once `d` has not fallen by `air_rate`·(time since its
+    /// last minimum) for `air_stall`, or after `air_max`, and stays ended until the next step,
+    /// so that it cannot lock (every equilibrium stalls the lag) nor alternate with the law.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(&mut self, p: &Params, t: f64, d: f64, air_ok: bool, first: bool, arm: bool, step: bool) {
+        if first {
+            let on = arm && p.air_on > 0.0 && d > p.air_on;
+            *self = AirHold { active: on, armed: on, d_min: d, t_min: t, t_arm: t };
+        } else if step {
+            *self = AirHold { active: false, armed: false, ..*self };
+        } else if self.active {
+            if d <= self.d_min - p.air_rate * (t - self.t_min) {
+                self.d_min = d;
+                self.t_min = t;
+            }
+            if air_ok || d < p.air_off || t - self.t_min >= p.air_stall || t - self.t_arm >= p.air_max {
+                self.active = false;
+            }
+        }
+    }
+}
+
 impl Controller {
     /// The set-points at `t` for the operating point `op`; updates the warm start, the step
     /// detection (`last_step`, the previous values) and the prefilter.
@@ -69,9 +107,23 @@ impl Controller {
         let h = p.sample_period;
         let (lam, x) = demand(p.setpoint_source, op.n_e, op.u_delta, y);
         let raw = self.transform.targets(op.n_e, op.u_delta, lam, x, p.pem_bracket_min, &mut self.warm);
-        if !self.started || is_step(p, op, self.prev_n_e, self.prev_u_delta, &self.prev_raw, &raw) {
+        let step = !self.started || is_step(p, op, self.prev_n_e, self.prev_u_delta, &self.prev_raw, &raw);
+        if step {
             self.last_step = t;
         }
+        // Air priority (docs/controller.md#air-priority). The turbo-speed lag against the
+        // unfiltered set-point ω_t^d.
+        let lag = if raw.omega_t > 0.0 { 1.0 - op.omega_t / raw.omega_t } else { 0.0 };
+        let c = &self.consts;
+        let w_f = crate::model::w_f(c, op.u_delta, op.n_e);
+        // Release: the fresh air per fuel with the EGR closed, λ_O = W_c/(AFs·W_f)
+        // (docs/controller.md#stoichiometric-ratio), is `air_lam` times the oxygen set-point.
+        let air_ok = p.air_lam > 0.0 && op.W_c >= lam * p.air_lam * pp.AFs * w_f;
+        // Arming: the set-point EGR flow's share of the exhaust flow W_ei + W_f (plant C2, C3)
+        // is below `air_share`.
+        let w_x = crate::model::w_ei(pp, c, op.p_im, op.n_e) + w_f;
+        let arm = p.air_share <= 0.0 || (w_x > 0.0 && raw.W_egr < p.air_share * w_x);
+        self.air.update(p, t, lag, air_ok, !self.started, arm, step);
         self.prev_n_e = op.n_e;
         self.prev_u_delta = op.u_delta;
         self.prev_raw = raw;
@@ -84,7 +136,21 @@ impl Controller {
             self.filt = Prefilter::new([op.W_c, op.p_em, op.p_im, w0[0], w0[1]]);
         }
         self.filt.update([raw.W_c, raw.p_em, raw.p_im, raw.W_egr, raw.W_t], h, p.tau_f);
-        let filt = self.filt;
+        // While the air priority holds the EGR, the W_c reference follows the measured W_c (the
+        // W_c row is given up), so that at the release it starts bumpless and reaches W_c^d with
+        // the prefilter's τ_f (docs/controller.md#air-priority).
+        if self.air.active && p.air_handover {
+            self.filt.y[0] = op.W_c;
+            self.filt.dy[0] = (raw.W_c - op.W_c) / p.tau_f;
+        }
+        // After a hold (until the next step) W_c^d is lowered by the factor 1 − air_wc·ℓ, ℓ the
+        // turbo-speed correction's lag against the prefiltered ω_t^d (zero at every steady state),
+        // so that the EGR does not take the turbine's flow while it still spins up.
+        let mut filt = self.filt;
+        if self.air.armed && !self.air.active && self.omega_f > 0.0 {
+            let l = ((self.omega_f - op.omega_t) / self.omega_f).max(0.0);
+            filt.y[0] *= 1.0 - p.air_wc * l;
+        }
         if lags(p, &raw, &filt) {
             self.last_step = t;
         }
@@ -142,5 +208,60 @@ mod tests {
         assert!(k > 1, "a 50 % step passed the gate after {k} samples");
         f.update([raw.W_c, raw.p_em, raw.p_im, raw.W_egr, raw.W_t], p.sample_period, p.tau_f);
         assert!(!lags(&p, &raw, &f));
+    }
+
+    /// The air-priority hold: armed only at the first sample with a large lag and `arm`; it ends
+    /// on a stalled lag, on enough fresh air, on a small lag or after `air_max`, stays ended
+    /// when the lag grows again (latched), and a set-point step ends it.
+    #[test]
+    fn air_hold_arms_once_and_releases_latched() {
+        let p = Params::default();
+        let h = p.sample_period;
+        let mut a = AirHold::default();
+        a.update(&p, 0.0, 0.3, false, true, false, true);
+        assert!(!a.active && !a.armed, "armed although `arm` is false");
+        a.update(&p, 0.0, 0.05, false, true, true, true);
+        assert!(!a.active, "armed with a lag below air_on");
+        // A lag falling fast enough keeps the hold; a constant one releases it after air_stall.
+        a.update(&p, 0.0, 0.3, false, true, true, true);
+        assert!(a.active && a.armed);
+        let mut t = 0.0;
+        let mut d = 0.3;
+        for _ in 0..100 {
+            t += h;
+            d -= 0.1 * h;
+            a.update(&p, t, d, false, false, true, false);
+            assert!(a.active, "released at t = {t} with the lag still falling");
+        }
+        let t_stall = t;
+        while a.active && t < t_stall + 2.0 * p.air_stall {
+            t += h;
+            a.update(&p, t, d, false, false, true, false);
+        }
+        assert!(
+            !a.active && (t - t_stall - p.air_stall).abs() < 2.0 * h,
+            "stall release at {t}, not {t_stall} + air_stall"
+        );
+        // Latched: a growing lag does not re-arm it; the W_c lowering stays armed until a step.
+        a.update(&p, t + h, 0.5, false, false, true, false);
+        assert!(!a.active && a.armed);
+        a.update(&p, t + 2.0 * h, 0.5, false, false, true, true);
+        assert!(!a.active && !a.armed);
+        // Enough fresh air and a small lag release it at once.
+        for (ok, d) in [(true, 0.3), (false, 0.01)] {
+            let mut a = AirHold::default();
+            a.update(&p, 0.0, 0.3, false, true, true, true);
+            a.update(&p, h, d, ok, false, true, false);
+            assert!(!a.active, "not released by ok = {ok}, d = {d}");
+        }
+        // A lag that keeps falling is released after air_max.
+        let mut a = AirHold::default();
+        a.update(&p, 0.0, 0.5, false, true, true, true);
+        let mut k = 0;
+        while a.active && k < 1000 {
+            k += 1;
+            a.update(&p, k as f64 * h, 0.5 - 0.05 * k as f64 * h, false, false, true, false);
+        }
+        assert!(((k as f64 * h) - p.air_max).abs() < 1.5 * h, "released after {} s", k as f64 * h);
     }
 }
