@@ -338,12 +338,18 @@ fn in_range(name: &str, v: f64, r: Range) -> Result<(), String> {
 impl Params {
     /// The diagnosis tuning of these parameters.
     pub fn diag_tuning(&self) -> crate::diagnosis::Tuning {
+        let d = crate::diagnosis::Tuning::DEFAULT;
         crate::diagnosis::Tuning {
             tau: self.diag_tau,
             drift: self.diag_drift,
             alarm: self.diag_alarm,
             fit_sigma: self.diag_fit_sigma,
-            ..crate::diagnosis::Tuning::DEFAULT
+            probe: crate::diagnosis::probe::ProbeTuning {
+                range: [[self.u_egr_min, self.u_egr_max], [self.u_vgt_min, self.u_vgt_max]],
+                ..d.probe
+            },
+            // The active test is shifted into the command ranges (docs/diagnosis.md#active-test).
+            ..d
         }
     }
 

@@ -473,7 +473,11 @@ impl Diagnoser {
         let sensor = self.sensor.is_specific();
         let unknown = [0, 1].map(|k| self.active && self.seen[3 + k] && !self.path[k].is_specific());
         let allowed = [0, 1].map(|k| !sensor && !self.path[k].is_specific());
-        self.probe.update(&t.probe, [pos_egr, pos_vgt], unknown, allowed, h);
+        let want = |k: usize| {
+            let (pos, r_k) = if k == 0 { (pos_egr, r[3]) } else { (pos_vgt, r[4]) };
+            probe::sized_amplitude(plant, &t.probe, k, pos, r_k, t.fit_sigma[k])
+        };
+        self.probe.update(&t.probe, [pos_egr, pos_vgt], unknown, allowed, want, h);
         o.class = if self.sensor.is_specific() {
             self.sensor
         } else if !self.active {

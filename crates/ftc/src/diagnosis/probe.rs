@@ -12,12 +12,48 @@
 //! position and slew-rate limits and never applies it to a held (stuck) actuator.
 //!
 //! Defaults, by measurement (docs/diagnosis.md#active-test): both paths, 3 % for 1 s each way,
-//! only while UNKNOWN, at most two doublets per episode. A VGT test of a resting actuator (the
+//! only while UNKNOWN, at most two doublets per episode. Sizing the amplitude by information
+//! (`info` > 0, `sized_amplitude`: the smallest amplitude in [`amp`, `amp_max`] that moves the
+//! path residual by `info`·σ, shifted into the command range at a limit) isolated more runs
+//! and the leak faster in the benchmark but worsened the thesis closed loop (CESTA_L2 under F1),
+//! so it stays off. A VGT test of a resting actuator (the
 //! `still` trigger), large enough to show a stuck VGT (≈ 5 %), drove the x_egr error to 0.16
 //! under PI in fault-free runs, so it stays off; the UNKNOWN-only test never runs without an
 //! alarm.
 
 use serde::{Deserialize, Serialize};
+
+/// The shift that keeps a doublet ±`a` around `pos` inside `range` (at a limit: +2A, then 0).
+fn shift(a: f64, pos: f64, range: [f64; 2]) -> f64 {
+    let c = (range[0] + a - pos).max(0.0) - (pos + a - range[1]).max(0.0);
+    if c.is_finite() { c.clamp(-a, a) } else { 0.0 }
+}
+
+/// The smallest doublet amplitude [%] in [`amp`, `amp_max`] (steps of 0.25 %) that changes the
+/// residual `r` of path `k` (0 EGR, 1 VGT) by `info` × `sigma` between its halves' mean, at the
+/// acting position `pos`; `amp_max` if none does. A flow-gain fault gives r = Δ·W_nom with
+/// W_nom = f(u)·g (E5: f = f_egr of E2; V7: f = f_vgt of V6), so the doublet, shifted into the
+/// range, changes it by r·(f(u + A + c) − f(u − A + c))/(2 f(u)); a leak's residual is told
+/// from the flow-gain model by the same change of W_nom (docs/diagnosis.md#isolability). NaN
+/// without sizing (`info` ≤ 0) or with a non-finite input.
+pub fn sized_amplitude(plant: &airpath::Params, t: &ProbeTuning, k: usize, pos: f64, r: f64, sigma: f64) -> f64 {
+    if t.info <= 0.0 || !(pos.is_finite() && r.is_finite() && sigma.is_finite()) {
+        return f64::NAN;
+    }
+    let f = |u: f64| if k == 0 { super::residuals::f_egr(plant, u) } else { super::residuals::f_vgt(plant, u) };
+    let (lo, hi) = (t.amp[k], t.amp_max[k].max(t.amp[k]));
+    let f0 = f(pos).max(1e-9);
+    let steps = ((hi - lo) / 0.25).ceil().clamp(0.0, 400.0) as u32;
+    for i in 0..=steps {
+        let a = (lo + 0.25 * f64::from(i)).min(hi);
+        let c = shift(a, pos, t.range[k]);
+        let change = r.abs() * (f(pos + a + c) - f(pos - a + c)).abs() / (2.0 * f0);
+        if change >= t.info * sigma {
+            return a;
+        }
+    }
+    hi
+}
 
 /// Tuning of the active test (per path: EGR, VGT).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -34,13 +70,41 @@ pub struct ProbeTuning {
     /// Most doublets per path and episode (the command settles afterwards even if the path
     /// stays UNKNOWN at a constant operating point).
     pub max_tests: u32,
+    /// Sizing by information (0: the fixed amplitude `amp`): the amplitude is chosen at the start
+    /// of each doublet so that it changes the path residual by `info` × σ of the fit
+    /// (docs/diagnosis.md#active-test), within [`amp`, `amp_max`].
+    pub info: f64,
+    /// The first doublet of an episode that is sized (1: every one; 2: the first is `amp`).
+    pub sized_from: u32,
+    /// Largest amplitude of a sized doublet [%].
+    pub amp_max: [f64; 2],
+    /// Command ranges (EGR, VGT) [%]: a doublet that would leave the range is shifted into it
+    /// (at a limit: +2A, then 0).
+    pub range: [[f64; 2]; 2],
 }
 
 impl ProbeTuning {
-    /// The defaults (measured: docs/diagnosis.md#active-test): EGR and VGT 3 %, 1 s
-    /// halves, 1 s pause, no test of a resting actuator.
-    pub const DEFAULT: ProbeTuning =
-        ProbeTuning { amp: [3.0, 3.0], half: 1.0, pause: 1.0, still: [f64::INFINITY; 2], max_tests: 2 };
+    /// The defaults (measured: docs/diagnosis.md#active-test): EGR and VGT 3 %, 1 s halves,
+    /// 1 s pause, no test of a resting actuator, no sizing by information (its bounds 3–8 %
+    /// and 2σ are the measured variant); `range` is replaced by the controller's command limits
+    /// (`Params::diag_tuning`).
+    pub const DEFAULT: ProbeTuning = ProbeTuning {
+        amp: [3.0, 3.0],
+        half: 1.0,
+        pause: 1.0,
+        still: [f64::INFINITY; 2],
+        max_tests: 2,
+        info: 0.0,
+        sized_from: 1,
+        amp_max: [8.0, 8.0],
+        range: [[0.0, 100.0]; 2],
+    };
+
+    /// The largest offset a doublet can ask for on path `k` [%] (2 × the largest amplitude:
+    /// a doublet shifted into the range at a limit).
+    pub fn max_offset(&self, k: usize) -> f64 {
+        if self.info > 0.0 { 2.0 * self.amp[k].max(self.amp_max[k]) } else { self.amp[k] }
+    }
 }
 
 /// State of the active test.
@@ -56,6 +120,9 @@ pub struct Probe {
     offset: [f64; 2],
     /// Doublets started in this episode.
     tests: [u32; 2],
+    /// Amplitude and shift of the running doublet [%].
+    amp: [f64; 2],
+    shift: [f64; 2],
     /// Offset the controller applied to its last commands, after its range and slew-rate
     /// limits [%].
     applied: [f64; 2],
@@ -64,7 +131,16 @@ pub struct Probe {
 impl Probe {
     /// An idle probe with the actuators at `pos`.
     pub fn new(pos: [f64; 2]) -> Self {
-        Probe { anchor: pos, still: [0.0; 2], phase: [-1.0; 2], offset: [0.0; 2], tests: [0; 2], applied: [0.0; 2] }
+        Probe {
+            anchor: pos,
+            still: [0.0; 2],
+            phase: [-1.0; 2],
+            offset: [0.0; 2],
+            tests: [0; 2],
+            amp: [0.0; 2],
+            shift: [0.0; 2],
+            applied: [0.0; 2],
+        }
     }
 
     /// The offsets the controller applied to its last commands [%].
@@ -92,7 +168,11 @@ impl Probe {
                 && self.phase[k].is_finite()
                 && self.phase[k] <= period + 1.0
                 && self.offset[k].is_finite()
-                && self.offset[k].abs() <= t.amp[k]
+                && self.offset[k].abs() <= t.max_offset(k)
+                && self.amp[k].is_finite()
+                && self.amp[k].abs() <= t.max_offset(k)
+                && self.shift[k].is_finite()
+                && self.shift[k].abs() <= t.max_offset(k)
                 && self.applied[k].is_finite()
                 && self.applied[k].abs() <= 100.0
                 && self.tests[k] <= t.max_tests;
@@ -114,9 +194,18 @@ impl Probe {
     }
 
     /// One sample: `pos` the acting positions (replicas), `unknown` whether a path is detected
-    /// but not isolated, `allowed` whether a path may be probed at all. Sets the offsets of the
-    /// next sample.
-    pub fn update(&mut self, t: &ProbeTuning, pos: [f64; 2], unknown: [bool; 2], allowed: [bool; 2], h: f64) {
+    /// but not isolated, `allowed` whether a path may be probed at all, `want(k)` the amplitude
+    /// that sizing by information asks for on path `k` (evaluated when a doublet starts, used
+    /// with `info` > 0; NaN: `amp`). Sets the offsets of the next sample.
+    pub fn update(
+        &mut self,
+        t: &ProbeTuning,
+        pos: [f64; 2],
+        unknown: [bool; 2],
+        allowed: [bool; 2],
+        want: impl Fn(usize) -> f64,
+        h: f64,
+    ) {
         for k in 0..2 {
             if (pos[k] - self.anchor[k]).abs() >= t.amp[k] {
                 self.anchor[k] = pos[k];
@@ -132,13 +221,19 @@ impl Probe {
             if self.phase[k] < 0.0 && self.tests[k] < t.max_tests && (unknown[k] || self.still[k] >= t.still[k]) {
                 self.phase[k] = 0.0;
                 self.tests[k] += 1;
+                let w = if t.info > 0.0 && self.tests[k] >= t.sized_from { want(k) } else { f64::NAN };
+                let a = if !w.is_nan() { w.clamp(t.amp[k], t.amp_max[k].max(t.amp[k])) } else { t.amp[k] };
+                // Shifted into the range: at a limit the test moves into the range only.
+                self.amp[k] = a;
+                self.shift[k] = if t.info > 0.0 { shift(a, pos[k], t.range[k]) } else { 0.0 };
             }
             if self.phase[k] >= 0.0 {
                 let ph = self.phase[k];
+                let (a, c) = (self.amp[k], self.shift[k]);
                 self.offset[k] = if ph < t.half {
-                    t.amp[k]
+                    a + c
                 } else if ph < 2.0 * t.half {
-                    -t.amp[k]
+                    -a + c
                 } else {
                     0.0
                 };
@@ -159,15 +254,24 @@ impl Probe {
 mod tests {
     use super::*;
 
+    const NAN2: fn(usize) -> f64 = |_| f64::NAN;
+
     #[test]
     fn doublet_when_still_or_unknown_and_never_when_not_allowed() {
         let h = 0.01;
         // The mechanism, with a still trigger on the VGT.
-        let t = ProbeTuning { amp: [3.0, 5.0], half: 0.5, pause: 0.5, still: [f64::INFINITY, 2.0], max_tests: 10 };
+        let t = ProbeTuning {
+            amp: [3.0, 5.0],
+            half: 0.5,
+            pause: 0.5,
+            still: [f64::INFINITY, 2.0],
+            max_tests: 10,
+            ..ProbeTuning::DEFAULT
+        };
         let mut p = Probe::new([30.0, 40.0]);
         let mut offs = vec![];
         for _ in 0..400 {
-            p.update(&t, [30.0, 40.0], [false, false], [true, true], h);
+            p.update(&t, [30.0, 40.0], [false, false], [true, true], NAN2, h);
             offs.push(p.offset());
             p.check(&t).unwrap();
         }
@@ -179,17 +283,17 @@ mod tests {
         let sum: f64 = offs.iter().map(|o| o[1]).sum();
         assert!(sum.abs() < 5.0 + 1e-9, "{sum}");
         let mut q = Probe::new([30.0, 40.0]);
-        q.update(&t, [30.0, 40.0], [true, true], [true, false], h);
+        q.update(&t, [30.0, 40.0], [true, true], [true, false], NAN2, h);
         assert_eq!(q.offset(), [3.0, 0.0]);
         let mut bad = q;
-        bad.offset[0] = 7.0;
+        bad.offset[0] = 2.0 * t.max_offset(0) + 1.0;
         assert!(bad.check(&t).is_err());
         // The defaults: both paths, only while UNKNOWN.
         let d = ProbeTuning::DEFAULT;
         let mut q = Probe::new([30.0, 40.0]);
         let mut seen = [false; 2];
         for k in 0..1000 {
-            q.update(&d, [30.0, 40.0], [k >= 500, k >= 500], [true, true], h);
+            q.update(&d, [30.0, 40.0], [k >= 500, k >= 500], [true, true], NAN2, h);
             let o = q.offset();
             assert!(k >= 500 || o == [0.0, 0.0]);
             seen[0] |= o[0] != 0.0;
@@ -200,15 +304,50 @@ mod tests {
         let mut q = Probe::new([30.0, 40.0]);
         let plus = (0..2000)
             .filter(|_| {
-                q.update(&d, [30.0, 40.0], [true, true], [true, true], h);
+                q.update(&d, [30.0, 40.0], [true, true], [true, true], NAN2, h);
                 q.offset()[0] > 0.0
             })
             .count();
         assert_eq!(plus, 200);
         q.new_episode();
-        q.update(&d, [30.0, 40.0], [true, true], [true, true], h);
+        q.update(&d, [30.0, 40.0], [true, true], [true, true], NAN2, h);
         assert_eq!(q.offset()[0], 3.0);
         q.set_applied([f64::NAN, 1e9]);
         assert_eq!(q.applied(), [0.0, 100.0]);
+    }
+
+    /// Sizing by information: a small residual asks for a larger doublet than a large one,
+    /// within [amp, amp_max]; the chosen amplitude meets the target where it can; off without
+    /// `info`; a doublet at a range limit is shifted into the range (+2A, then 0).
+    #[test]
+    fn doublet_sized_by_information_and_shifted_into_the_range() {
+        let plant = airpath::Params::default();
+        let t =
+            ProbeTuning { info: 2.0, amp_max: [8.0, 8.0], range: [[0.0, 80.0], [20.0, 100.0]], ..ProbeTuning::DEFAULT };
+        let sigma = 0.0008;
+        let small = sized_amplitude(&plant, &t, 0, 30.0, 0.004, sigma);
+        let large = sized_amplitude(&plant, &t, 0, 30.0, 0.04, sigma);
+        assert!(small > large && (3.0..=8.0).contains(&small) && (3.0..=8.0).contains(&large), "{small} {large}");
+        let f = |u: f64| crate::diagnosis::residuals::f_egr(&plant, u);
+        let change = |a: f64, r: f64| r * (f(30.0 + a) - f(30.0 - a)).abs() / (2.0 * f(30.0));
+        if large > 3.0 {
+            assert!(change(large, 0.04) >= 2.0 * sigma && change(large - 0.25, 0.04) < 2.0 * sigma);
+        }
+        if small < 8.0 {
+            assert!(change(small, 0.004) >= 2.0 * sigma);
+        }
+        assert!(sized_amplitude(&plant, &ProbeTuning { info: 0.0, ..t }, 0, 30.0, 0.004, sigma).is_nan());
+        assert!(sized_amplitude(&plant, &t, 1, f64::NAN, 0.004, sigma).is_nan());
+        // The VGT at its lower limit (20 %): the doublet is +2A, then 0, never below the range.
+        let mut p = Probe::new([30.0, 20.0]);
+        let mut offs = vec![];
+        for _ in 0..300 {
+            p.update(&t, [30.0, 20.0], [false, true], [false, true], |_| 4.0, 0.01);
+            p.check(&t).unwrap();
+            offs.push(p.offset()[1]);
+        }
+        assert!(offs.iter().all(|o| (0.0..=8.0).contains(o)), "{offs:?}");
+        assert_eq!(offs[0], 8.0);
+        assert_eq!(offs[150], 0.0);
     }
 }
