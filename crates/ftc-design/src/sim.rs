@@ -130,6 +130,8 @@ pub struct Sample {
     pub diag_scores: [f64; 5],
     /// Flags: fault_egr_stuck, fault_vgt_stuck, fault_sensor_p_im, fault_sensor_p_em, fault_sensor_W_c.
     pub diag_flags: [bool; 5],
+    /// fault_egr_type, fault_vgt_type (+1 over-flow, −1 under-flow, 0 none).
+    pub fault_types: [i32; 2],
 }
 
 /// Runs a scenario for `duration` seconds on the thesis profile with the controller parameters
@@ -405,6 +407,7 @@ pub fn run_observed(
                 o.fault_sensor_p_em,
                 o.fault_sensor_W_c,
             ],
+            fault_types: [o.fault_egr_type, o.fault_vgt_type],
         });
         plant.set_inputs(Inputs { n_e, u_delta: fuel_applied, u_egr: o.u_egr, u_vgt: o.u_vgt });
         plant.do_step(ts)?;

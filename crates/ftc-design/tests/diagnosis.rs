@@ -6,8 +6,8 @@
 
 use ftc::diagnosis::Class;
 use ftc::{Algorithm, Params};
-use ftc_design::diag_bench::{CASES, Res, first_alarm, random_cases, run_case};
-use ftc_design::sim::{Drive, FastCycle, Noise, RunConfig, run_cfg};
+use ftc_design::diag_bench::{CASES, Res, faults, first_alarm, random_cases, run_case};
+use ftc_design::sim::{Drive, FastCycle, Noise, RunConfig, Segment, run_cfg};
 
 const ALGS: [Algorithm; 3] = [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE, Algorithm::STA];
 /// Measured share of correct diagnoses on the random slice of `isolation_off_the_grid`: 0.896
@@ -152,4 +152,46 @@ fn no_flow_flag_once_its_model_is_rejected() {
     let r = run_case(Algorithm::ISM_ADAPTIVE, 1000.0, 210.0, Class::EGR_STUCK, 1.0, 10.0, 2517).unwrap();
     assert_eq!(r.diagnosed, Class::EGR_STUCK, "{r:?}");
     assert!(!r.wrong, "wrong-class flag: {r:?}");
+}
+
+/// `fault_egr_type` / `fault_vgt_type` follow their flags (docs/diagnosis.md#outputs-and-flags):
+/// nonzero exactly while `fault_egr` / `fault_vgt` is raised. They followed the Δ̂ detector
+/// alone: under a leak CESTA's Δ̂ detector kept the EGR type at ±1 with `fault_egr` suppressed
+/// (the leak isolated), and a flow fault isolated under PI raised `fault_egr` with the type 0.
+#[test]
+fn fault_types_follow_the_flags() {
+    let cases = [
+        (Algorithm::CESTA, 2000.0, 210.0, Class::EGR_LEAK, 0.03),
+        (Algorithm::CESTA, 1500.0, 130.0, Class::EGR_LEAK, 0.03),
+        (Algorithm::PI, 1500.0, 130.0, Class::EGR_FLOW, -0.20),
+        (Algorithm::PI, 1500.0, 130.0, Class::VGT_FLOW, 0.12),
+    ];
+    for (k, (alg, n, d, class, mag)) in cases.into_iter().enumerate() {
+        let segs = vec![
+            Segment { t0: 0.0, from: (n, d), to: (n, d), ramp: 0.0 },
+            Segment { t0: 11.0, from: (n, d), to: (n, d - 30.0), ramp: 0.0 },
+        ];
+        let cfg = RunConfig {
+            drive: Drive::Fast(FastCycle { segments: segs }),
+            noise: Some(Noise::realistic(500 + k as u64)),
+            faults: faults(class, mag, 10.0),
+            ..RunConfig::thesis(20.0)
+        };
+        let tr = run_cfg(&Params { algorithm: alg, ..Params::default() }, &cfg).unwrap();
+        for s in &tr {
+            for p in 0..2 {
+                assert_eq!(
+                    s.fault_types[p] != 0,
+                    s.flags[p],
+                    "{alg:?} {class:?} t {}: path {p} type {}",
+                    s.t,
+                    s.fault_types[p]
+                );
+            }
+        }
+        assert!(
+            tr.iter().any(|s| s.flags[..2].iter().any(|f| *f)) || class == Class::EGR_LEAK,
+            "{alg:?} {class:?}: no flag"
+        );
+    }
 }

@@ -57,8 +57,22 @@ impl Controller {
             |k: usize, model: usize| dg.path[k] == Class::UNKNOWN && !dg.sensor.is_specific() && dg.consistent[model];
         o.fault_egr = dg.path[0] == Class::EGR_FLOW || (self.det.flag[0] && open(0, 0));
         o.fault_vgt = dg.path[1] == Class::VGT_FLOW || (self.det.flag[1] && open(1, 3));
-        o.fault_egr_type = self.det.kind[0] as i32;
-        o.fault_vgt_type = self.det.kind[1] as i32;
+        // The fault types follow their flags: the sign of the isolated flow gain once the
+        // diagnosis has isolated it (also for the non-adaptive algorithms), else the Δ̂
+        // detector's; 0 while the flag is down.
+        let kind = |flag: bool, isolated: bool, est: f64, det: i8| match (flag, isolated) {
+            (false, _) => 0,
+            (true, true) => {
+                if est < 0.0 {
+                    -1
+                } else {
+                    1
+                }
+            }
+            (true, false) => i32::from(det),
+        };
+        o.fault_egr_type = kind(o.fault_egr, dg.path[0] == Class::EGR_FLOW, dg.delta_egr, self.det.kind[0]);
+        o.fault_vgt_type = kind(o.fault_vgt, dg.path[1] == Class::VGT_FLOW, dg.delta_vgt, self.det.kind[1]);
         o.fault_leak = dg.path[0] == Class::EGR_LEAK || (self.leak.flag && open(0, 1));
         o.diagnosis = dg.class;
         o.diagnosis_code = fmi2::FmiEnum::code(dg.class);
