@@ -3,7 +3,10 @@
 //! grid (with operating-point steps), the fast cycle and the thesis profile, for every
 //! algorithm, and prints the false alarms the current defaults give.
 //!
-//! `cargo run --release -p ftc-design --example diag_thresholds [-- --quick]`
+//! With `--sweep` it also prints, per residual, the largest fault-free CUSUM statistic for drifts
+//! ν below the default (the scales of `SCALES`), for choosing ν and H by the rule of the docs.
+//!
+//! `cargo run --release -p ftc-design --example diag_thresholds [-- --quick] [--sweep]`
 
 use ftc::diagnosis::Class;
 use ftc::diagnosis::cusum::Cusum;
@@ -11,7 +14,11 @@ use ftc::diagnosis::residuals::{N_RES, NAMES};
 use ftc::{Algorithm, Params};
 use ftc_design::sim::{Drive, FastCycle, Noise, RunConfig, Segment, run_cfg};
 
+/// Multiples of the default drift ν evaluated by `--sweep`.
+const SCALES: [f64; 6] = [0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
+
 fn main() -> Result<(), String> {
+    let sweep = std::env::args().any(|a| a == "--sweep");
     let quick = std::env::args().any(|a| a == "--quick");
     let algs: Vec<Algorithm> = if quick { vec![Algorithm::CESTA_L2] } else { Algorithm::ALL.to_vec() };
     let mut cases: Vec<(String, RunConfig)> = vec![];
@@ -37,6 +44,7 @@ fn main() -> Result<(), String> {
     let tune = p0.diag_tuning();
     let mut max_r = [0.0f64; N_RES];
     let mut max_g = [0.0f64; N_RES];
+    let mut max_g_sweep = [[0.0f64; SCALES.len()]; N_RES];
     let (mut runs, mut alarmed, mut time) = (0usize, 0usize, 0.0);
     for alg in &algs {
         for (i, (name, cfg)) in cases.iter().enumerate() {
@@ -47,11 +55,16 @@ fn main() -> Result<(), String> {
             time += cfg.duration;
             let mut cs = [Cusum::default(); N_RES];
             let mut g_run = [0.0f64; N_RES];
+            let mut cs_sweep = [[Cusum::default(); SCALES.len()]; N_RES];
             for s in tr.iter().filter(|s| s.t >= 1.0) {
                 for k in 0..N_RES {
                     max_r[k] = max_r[k].max(s.diag_r[k].abs());
                     cs[k].update(s.diag_r[k], tune.drift[k], 1e9, p.sample_period);
                     g_run[k] = g_run[k].max(cs[k].up.max(cs[k].down));
+                    for (j, c) in cs_sweep[k].iter_mut().enumerate() {
+                        c.update(s.diag_r[k], SCALES[j] * tune.drift[k], 1e9, p.sample_period);
+                        max_g_sweep[k][j] = max_g_sweep[k][j].max(c.up.max(c.down));
+                    }
                 }
             }
             for k in 0..N_RES {
@@ -79,6 +92,17 @@ fn main() -> Result<(), String> {
     println!("|---|---|---|---|---|");
     for k in 0..N_RES {
         println!("| {} | {:.5} | {:.5} | {:.6} | {:.6} |", NAMES[k], max_r[k], tune.drift[k], max_g[k], tune.alarm[k]);
+    }
+    if sweep {
+        println!("\nlargest fault-free CUSUM g [kg/s·s] for ν = scale × default ν:");
+        println!("| residual | {} |", SCALES.map(|x| format!("{x}")).join(" | "));
+        println!("|---|{}", "---|".repeat(SCALES.len()));
+        for k in 0..N_RES {
+            let row: Vec<String> = (0..SCALES.len())
+                .map(|j| format!("ν {:.4}: {:.6}", SCALES[j] * tune.drift[k], max_g_sweep[k][j]))
+                .collect();
+            println!("| {} | {} |", NAMES[k], row.join(" | "));
+        }
     }
     println!(
         "\nruns with a false alarm (diagnosis != NONE) at the defaults: {alarmed} of {runs} ({:.1} %), {:.3} per hour",
