@@ -446,7 +446,7 @@
       <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.004"/>
     </ScalarVariable>
     <ScalarVariable name="diag_drift[4]" valueReference="374" description="Diagnosis CUSUM drift of r_egr (largest fault-free residual level)" causality="parameter" variability="fixed">
-      <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.003"/>
+      <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.002"/>
     </ScalarVariable>
     <ScalarVariable name="diag_drift[5]" valueReference="375" description="Diagnosis CUSUM drift of r_vgt (largest fault-free residual level)" causality="parameter" variability="fixed">
       <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.005"/>

@@ -154,6 +154,28 @@ fn no_flow_flag_once_its_model_is_rejected() {
     assert!(!r.wrong, "wrong-class flag: {r:?}");
 }
 
+/// A p_em bias raises r_egr and r_vgt; at 1000 rpm / 210 mg r_egr's CUSUM (ν = 0.002) alarms
+/// about 0.8 s before r_vgt's, and with the EGR path set UNKNOWN meanwhile the adaptive
+/// algorithms' Δ̂ detector raised `fault_egr` before the bias was isolated (10 of 32 such runs
+/// with the diagnosis thresholds of docs/diagnosis.md#thresholds, none once a path waits while
+/// the other path's residual is above its drift).
+#[test]
+fn no_egr_flag_while_a_p_em_bias_builds_up_in_r_vgt() {
+    let mut seed = 3100u64;
+    for alg in [Algorithm::CESTA, Algorithm::CESTA_L2] {
+        for mag in [8000.0, -8000.0] {
+            for t0 in [10.0, 13.3] {
+                for _ in 0..2 {
+                    seed += 1;
+                    let r = run_case(alg, 1000.0, 210.0, Class::SENSOR_P_EM, mag, t0, seed).unwrap();
+                    assert_eq!(r.diagnosed, Class::SENSOR_P_EM, "{r:?}");
+                    assert!(!r.wrong, "wrong-class flag: {r:?}");
+                }
+            }
+        }
+    }
+}
+
 /// `fault_egr_type` / `fault_vgt_type` follow their flags (docs/diagnosis.md#outputs-and-flags):
 /// nonzero exactly while `fault_egr` / `fault_vgt` is raised. They followed the Δ̂ detector
 /// alone: under a leak CESTA's Δ̂ detector kept the EGR type at ±1 with `fault_egr` suppressed

@@ -64,7 +64,7 @@ impl Tuning {
     /// The defaults (see `docs/diagnosis.md#thresholds`).
     pub const DEFAULT: Tuning = Tuning {
         tau: 0.2,
-        drift: [0.002, 0.004, 0.004, 0.003, 0.005],
+        drift: [0.002, 0.004, 0.004, 0.002, 0.005],
         alarm: [0.001, 0.002, 0.002, 0.001, 0.0025],
         fit_sigma: [0.0008, 0.0015],
         fit_accept: 3.0,
@@ -406,6 +406,13 @@ impl Diagnoser {
                     let o = 3 + (1 - k);
                     let g = |i: usize| self.cusum[i].up.max(self.cusum[i].down) / t.alarm[i];
                     let building = (!self.path[1 - k].is_specific() && g(o) > 0.25) || g(0) > 0.5 || g(2) > 0.5;
+                    // The other path's residual above its drift without alarm yet (a p_em bias
+                    // raises r_egr and r_vgt, the faster CUSUM alarms first): no path state
+                    // until its CUSUM alarms or returns (docs/diagnosis.md#thresholds).
+                    let other_rising = !self.path[1 - k].is_specific() && !s[o] && r[o].abs() > t.drift[o];
+                    if other_rising && self.path[k] == Class::NONE {
+                        continue;
+                    }
                     if (s[o] && !self.path[1 - k].is_specific()) || building {
                         self.path[k] = Class::UNKNOWN;
                         continue;
