@@ -149,11 +149,37 @@ fn fast_cycle_smoke_limit_and_no_false_alarm() {
 }
 
 /// The smoke limit at the hardest steps the envelope allows: from each corner of the envelope
-/// (1000/2000 rpm × 50/210 mg) to each other corner and back, with sensor noise, λ_O ≥ 1.2 at
-/// every sample. Before the limit predicted the coming sample (`ftc::smoke`), λ_O fell to
-/// 1.193 one sample after the step from 1000 rpm / 50 mg to 2000 rpm / 210 mg.
+/// (1000/2000 rpm × 50/210 mg) to each other corner and back, with sensor noise, and on seeded
+/// cycles of steps between random corners every 1–3 s, λ_O ≥ 1.2 at every sample. Before the
+/// limit predicted the coming sample (`ftc::smoke`), λ_O fell to 1.193 one sample after the step
+/// from 1000 rpm / 50 mg to 2000 rpm / 210 mg; before it used p_im without the ambient clamp, to
+/// 1.1965 (PI, cycle seed 0) after a step to 2000 rpm / 210 mg from a fully open VGT, where
+/// p_im falls below ambient.
 #[test]
 fn smoke_limit_holds_at_corner_steps() {
+    let corners = [(1000.0, 50.0), (1000.0, 210.0), (2000.0, 50.0), (2000.0, 210.0)];
+    for alg in [Algorithm::PI, Algorithm::ISM_ADAPTIVE] {
+        let p = Params { algorithm: alg, ..Params::default() };
+        for seed in 0..3u64 {
+            let mut r = ftc_design::sim::Rng::new(seed);
+            let mut segments = vec![Segment { t0: 0.0, from: corners[0], to: corners[0], ramp: 0.0 }];
+            let (mut t, mut cur) = (5.0, corners[0]);
+            while t < 60.0 {
+                let mut to = cur;
+                while to == cur {
+                    to = corners[(r.uniform() * 4.0) as usize % 4];
+                }
+                segments.push(Segment { t0: t, from: cur, to, ramp: 0.0 });
+                cur = to;
+                t += r.range(1.0, 3.0);
+            }
+            let cfg =
+                RunConfig { drive: Drive::Fast(FastCycle { segments }), smoke_limit: true, ..RunConfig::thesis(60.0) };
+            let tr = run_cfg(&p, &cfg).unwrap();
+            let worst = tr.iter().min_by(|x, y| x.lambda.total_cmp(&y.lambda)).unwrap();
+            assert!(worst.lambda >= 1.2, "{alg:?} corner cycle {seed}: λ_O {} at {} s", worst.lambda, worst.t);
+        }
+    }
     let corners = [(1000.0, 50.0), (1000.0, 210.0), (2000.0, 50.0), (2000.0, 210.0)];
     for alg in [Algorithm::STA, Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE, Algorithm::PI] {
         let p = Params { algorithm: alg, ..Params::default() };

@@ -19,7 +19,10 @@
 //! acting position), and X̂_Oim with that EGR flow. After a step of n_e the cylinders draw more
 //! than the compressor delivers and the EGR flow surges before the measured signals show it: a
 //! limit from the present values alone let λ_O fall to 1.19 one sample after a step from
-//! 1000 rpm / 50 mg to 2000 rpm / 210 mg (test `smoke_limit_holds_at_corner_steps`).
+//! 1000 rpm / 50 mg to 2000 rpm / 210 mg (test `smoke_limit_holds_at_corner_steps`). W_ei comes
+//! from the measured p_im without the controller's ambient clamp (docs/controller.md#measurement-clamps):
+//! after such a step from a fully open VGT p_im falls below ambient, and the clamped value let
+//! λ_O fall to 1.196.
 
 use airpath::Params as PlantParams;
 use serde::{Deserialize, Serialize};

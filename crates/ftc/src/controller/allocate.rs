@@ -166,7 +166,7 @@ mod tests {
     fn at_default() -> (Controller, Operating) {
         let mut c = Controller::new(Params::default(), PlantParams::default()).unwrap();
         c.step(0.0, &super::super::Measurements::default());
-        let (_, op) = c.condition(&super::super::Measurements::default());
+        let (_, op, _) = c.condition(&super::super::Measurements::default());
         (c, op)
     }
 

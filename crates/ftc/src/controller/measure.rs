@@ -21,18 +21,22 @@ pub(super) fn sanitise(pp: &PlantParams, y: &Measurements) -> Operating {
 }
 
 impl Controller {
-    /// The clamped raw measurements (what the diagnosis sees) and the operating point of the
+    /// The clamped raw measurements (what the diagnosis sees), the operating point of the
     /// control law: with `diag_ftc`, an isolated sensor bias is removed from that measurement
-    /// (virtual sensor, docs/diagnosis.md#fault-tolerant-control).
-    pub(super) fn condition(&self, y: &Measurements) -> (Operating, Operating) {
+    /// (virtual sensor, docs/diagnosis.md#fault-tolerant-control), and the law's p_im without the
+    /// ambient clamp (bounded to [0.2 p_amb, the clamped value]) for the smoke limit's cylinder
+    /// flow: below ambient (after a speed step at low boost) the clamp would overstate the air.
+    pub(super) fn condition(&self, y: &Measurements) -> (Operating, Operating, f64) {
         let pp = &self.plant;
         let op_raw = sanitise(pp, y);
-        let op = if self.p.diag_ftc {
-            sanitise(pp, &crate::diagnosis::virtual_sensor(self.diag.output(), y))
+        let (op, p_im) = if self.p.diag_ftc {
+            let v = crate::diagnosis::virtual_sensor(self.diag.output(), y);
+            (sanitise(pp, &v), v.p_im)
         } else {
-            op_raw
+            (op_raw, y.p_im)
         };
-        (op_raw, op)
+        let p_im_air = if p_im.is_finite() { p_im.clamp(0.2 * pp.p_amb, op.p_im) } else { op.p_im };
+        (op_raw, op, p_im_air)
     }
 }
 
@@ -66,7 +70,7 @@ mod tests {
         for diag_ftc in [true, false] {
             let p = crate::params::Params { diag_ftc, ..Default::default() };
             let c = Controller::new(p, PlantParams::default()).unwrap();
-            let (raw, op) = c.condition(&Measurements::default());
+            let (raw, op, _) = c.condition(&Measurements::default());
             assert_eq!(raw, op);
         }
     }

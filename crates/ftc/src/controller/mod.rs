@@ -157,7 +157,7 @@ impl Controller {
     pub fn step(&mut self, t: f64, y: &Measurements) -> &Output {
         // 1. Measurement conditioning: the diagnosis sees the raw (clamped) measurements, the
         //    control law the virtual-sensor corrected ones.
-        let (op_raw, op) = self.condition(y);
+        let (op_raw, op, p_im_air) = self.condition(y);
         // 2. Set-points, step detection, prefilter.
         let r = self.reference(t, y, &op);
         // 3. Reduced model, sliding variables, gains, bumpless start, the law.
@@ -168,7 +168,7 @@ impl Controller {
         // 5. Anti-windup integration and fault estimation.
         self.integrate_and_adapt(t, &lin, &law, &a);
         // 6. Leak estimate, diagnosis, replica, oxygen observer, detection.
-        let m = self.monitor(t, &op, &op_raw, &a);
+        let m = self.monitor(t, &op, &op_raw, p_im_air, &a);
         self.started = true;
         // 7. Outputs.
         self.write_outputs(&op, &r, &lin, &law, &a, &m)

@@ -14,10 +14,9 @@ use crate::smoke::Flows;
 pub(super) struct Monitor {
     /// Detection gated (set-point transient within fdi_gate).
     pub gated: bool,
-    /// Cylinder in-flow W_ei at the operating point [kg/s].
-    pub wei: f64,
-    /// W_ei predicted at the end of the coming sample (the smoke limit's, `crate::smoke`) [kg/s].
-    pub wei_next: f64,
+    /// The smoke limit's cylinder flows (`crate::smoke`) now and predicted at the end of the
+    /// coming sample, from p_im without the ambient clamp [kg/s].
+    pub wei_air: [f64; 2],
     /// Nominal valve flow at the replica (acting) position [kg/s].
     pub w_nom_act: f64,
     /// The diagnosis output of this sample.
@@ -26,8 +25,16 @@ pub(super) struct Monitor {
 
 impl Controller {
     /// The FDI stage at time `t`: `op` the operating point of the control law, `op_raw` the
-    /// clamped raw measurements the diagnosis sees, `a` this sample's commands.
-    pub(super) fn monitor(&mut self, t: f64, op: &Operating, op_raw: &Operating, a: &Allocation) -> Monitor {
+    /// clamped raw measurements the diagnosis sees, `p_im_air` the law's p_im without the ambient
+    /// clamp (smoke limit), `a` this sample's commands.
+    pub(super) fn monitor(
+        &mut self,
+        t: f64,
+        op: &Operating,
+        op_raw: &Operating,
+        p_im_air: f64,
+        a: &Allocation,
+    ) -> Monitor {
         let p = &self.p;
         let pp = &self.plant;
         let h = p.sample_period;
@@ -71,8 +78,11 @@ impl Controller {
         // cylinder flow for the past interval), and for the oxygen the larger of the two.
         let w_model = egr_flow(pp, self.replica.position(), op.p_im, op.p_em, op.T_em);
         let w_egr_next = self.leak.w_egr_meas.max(w_model);
-        let p_im_next = (op.p_im + h * self.consts.k1 * (op.W_c + w_model - wei)).clamp(0.5 * op.p_im, op.p_im);
-        let wei_next = w_ei(pp, &self.consts, p_im_next, op.n_e);
+        // The cylinder flow from p_im without the ambient clamp, which would overstate it below
+        // ambient (after a speed step at low boost).
+        let wei_now = w_ei(pp, &self.consts, p_im_air, op.n_e);
+        let p_im_next = (p_im_air + h * self.consts.k1 * (op.W_c + w_model - wei_now)).clamp(0.5 * p_im_air, p_im_air);
+        let wei_air = [wei_now, w_ei(pp, &self.consts, p_im_next, op.n_e)];
         let flows = Flows {
             w_c: op.W_c,
             w_ei: wei,
@@ -97,6 +107,6 @@ impl Controller {
                 self.det.clear(0);
             }
         }
-        Monitor { gated, wei, wei_next, w_nom_act, dg }
+        Monitor { gated, wei_air, w_nom_act, dg }
     }
 }

@@ -100,7 +100,7 @@ impl Controller {
         o.b = red.b;
         o.k1_1 = lin.k1[0];
         o.k1_2 = lin.k1[1];
-        o.u_delta_max = self.o2.u_delta_max(&self.consts, m.wei, m.wei_next, op.n_e, p.lambda_min);
+        o.u_delta_max = self.o2.u_delta_max(&self.consts, m.wei_air[0], m.wei_air[1], op.n_e, p.lambda_min);
         o.samples = o.samples.saturating_add(1);
         &self.out
     }
