@@ -119,11 +119,14 @@ impl Controller {
         // Release: the fresh air per fuel with the EGR closed, λ_O = W_c/(AFs·W_f)
         // (docs/controller.md#stoichiometric-ratio), is `air_lam` times the oxygen set-point.
         let air_ok = p.air_lam > 0.0 && op.W_c >= lam * p.air_lam * pp.AFs * w_f;
-        // Arming: the set-point EGR flow's share of the exhaust flow W_ei + W_f (plant C2, C3)
-        // is below `air_share`.
-        let w_x = crate::model::w_ei(pp, c, op.p_im, op.n_e) + w_f;
-        let arm = p.air_share <= 0.0 || (w_x > 0.0 && raw.W_egr < p.air_share * w_x);
-        self.air.update(p, t, lag, air_ok, !self.started, arm, step);
+        // Arming (decided at the first sample only): the set-point EGR flow's share of the
+        // exhaust flow W_ei + W_f (plant C2, C3) is below `air_share`.
+        let first = !self.started;
+        let arm = first && {
+            let w_x = crate::model::w_ei(pp, c, op.p_im, op.n_e) + w_f;
+            p.air_share <= 0.0 || (w_x > 0.0 && raw.W_egr < p.air_share * w_x)
+        };
+        self.air.update(p, t, lag, air_ok, first, arm, step);
         self.prev_n_e = op.n_e;
         self.prev_u_delta = op.u_delta;
         self.prev_raw = raw;
