@@ -15,6 +15,12 @@
 //!   number of cases above 5 %;
 //! * λ_O min on the fast cycle without and with the smoke limit.
 //!
+//! With `--noise-table` it prints instead the law's response to the sensor noise
+//! ([`Noise::realistic`], two seeds per case) over the grid, from the set-point positions and
+//! from the far starts, bumpless and with the default start: the settled u_egr peak-to-peak
+//! and RMS after removing a straight line over the last 8 s of a 20 s run, the largest true
+//! |x_egr − x_egr^d| and |λ_O − λ_O^d| over that window, and the convergence time.
+//!
 //! `cargo run --release -p ftc-design --example envelope [-- --alg CESTA_L2,PI --quick --detail]`
 
 use airpath::Faults;
@@ -110,6 +116,10 @@ fn main() {
             flagged_time(&tr, p.sample_period),
             tr.iter().fold(f64::INFINITY, |a, s| a.min(s.lambda))
         );
+        return;
+    }
+    if args.iter().any(|a| a == "--noise-table") {
+        noise_table(&args, &algs, &ne, &ud);
         return;
     }
     println!(
@@ -231,5 +241,103 @@ fn main() {
             lmin(&f_smoke),
         );
         eprintln!("  ({} in {:.1} s, {} grid cases × 2 starts)", alg.name(), t0.elapsed().as_secs_f64(), cases.len());
+    }
+}
+
+/// The detrended RMS of a command over `[t_from, end]` (as [`settled_p2p`], RMS instead of
+/// peak-to-peak) [%].
+fn settled_rms(tr: &[Sample], t_from: f64, get: fn(&Sample) -> f64) -> f64 {
+    let w: Vec<(f64, f64)> = tr.iter().filter(|s| s.t >= t_from - 1e-9).map(|s| (s.t, get(s))).collect();
+    let n = w.len() as f64;
+    let (mt, mu) = (w.iter().map(|p| p.0).sum::<f64>() / n, w.iter().map(|p| p.1).sum::<f64>() / n);
+    let stt = w.iter().map(|p| (p.0 - mt).powi(2)).sum::<f64>();
+    let slope = w.iter().map(|p| (p.0 - mt) * (p.1 - mu)).sum::<f64>() / stt.max(1e-300);
+    (w.iter().map(|&(t, u)| (u - mu - slope * (t - mt)).powi(2)).sum::<f64>() / n).sqrt()
+}
+
+/// `--noise-table`: the settled response to the sensor noise per algorithm over the
+/// grid (see the module documentation).
+fn noise_table(args: &[String], algs: &[Algorithm], ne: &[f64], ud: &[f64]) {
+    let seeds: u64 = option(args, "--seeds").map_or(2, |s| s.parse().unwrap());
+    // --sigma p_im,p_em,W_c: other noise levels (the by default).
+    let sigma: [f64; 3] = option(args, "--sigma").map_or(Noise::realistic(0).sigma, |s| {
+        let v: Vec<f64> = s.split(',').map(|x| x.parse().unwrap()).collect();
+        [v[0], v[1], v[2]]
+    });
+    println!(
+        "| alg | p2p u_egr max / mean % | RMS u_egr max / mean % | x_egr dev max (n>0.01) | λ_O dev max (n>0.05) | conv bumpless max s (n>3 s) | conv default max s (n>5 s) |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for &alg in algs {
+        let t0 = std::time::Instant::now();
+        let p = params(args, alg);
+        let (mut pp, mut rms, mut xd, mut ld, mut cb, mut cd) = (vec![], vec![], 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        let (mut nx, mut nl, mut nb, mut nd) = (0, 0, 0, 0);
+        let mut k = 0u64;
+        for &n in ne {
+            for &d in ud {
+                for st in [None, STARTS[0], STARTS[1], STARTS[2], STARTS[3]] {
+                    for bumpless in [true, false] {
+                        if st.is_none() && !bumpless {
+                            continue;
+                        }
+                        for _ in 0..seeds {
+                            k += 1;
+                            let cfg = RunConfig {
+                                drive: Drive::Constant(n, d),
+                                plant_start: st,
+                                bumpless,
+                                noise: Some(Noise { seed: 1000 + k, sigma }),
+                                ..RunConfig::thesis(20.0)
+                            };
+                            let Ok(tr) = run_cfg(&p, &cfg) else {
+                                println!("| {} | FAILED at {n}/{d} {st:?} |", alg.name());
+                                continue;
+                            };
+                            let c = convergence_time(&tr, 0.01, 0.05);
+                            let late = tr.iter().filter(|s| s.t >= 12.0 - 1e-9);
+                            let (x, l) = late.fold((0.0f64, 0.0f64), |(x, l), s| {
+                                (x.max((s.x_egr - s.x_ref).abs()), l.max((s.lambda - s.lambda_ref).abs()))
+                            });
+                            let q = settled_p2p(&tr, 12.0, |s: &Sample| s.u_egr);
+                            pp.push(q);
+                            rms.push(settled_rms(&tr, 12.0, |s: &Sample| s.u_egr));
+                            xd = xd.max(x);
+                            ld = ld.max(l);
+                            nx += (x > 0.01) as usize;
+                            nl += (l > 0.05) as usize;
+                            if bumpless {
+                                cb = cb.max(c);
+                                nb += (c > 3.0) as usize;
+                            } else {
+                                cd = cd.max(c);
+                                nd += (c > 5.0) as usize;
+                            }
+                            if args.iter().any(|a| a == "--detail") && (x > 0.01 || l > 0.05 || c > 5.0) {
+                                eprintln!(
+                                    "  {} n={n:.0} d={d:.0} start={st:?} bumpless={bumpless}: conv {c:.2} s, p2p {q:.2} %, x dev {x:.4}, λ dev {l:.3}",
+                                    alg.name()
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let mx = |v: &[f64]| v.iter().fold(0.0f64, |a, &b| a.max(b));
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+        println!(
+            "| {} | {:.2} / {:.2} | {:.2} / {:.2} | {:.4} ({nx}) | {:.3} ({nl}) | {:.2} ({nb}) | {:.2} ({nd}) |",
+            alg.name(),
+            mx(&pp),
+            mean(&pp),
+            mx(&rms),
+            mean(&rms),
+            xd,
+            ld,
+            cb,
+            cd
+        );
+        eprintln!("  ({} in {:.1} s, {} runs)", alg.name(), t0.elapsed().as_secs_f64(), pp.len());
     }
 }
