@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{b8eaf2ea-f74a-87e9-1426-97d9ce3ddb41}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{95ed966b-45aa-1cf2-4546-24b8052e3ae5}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -16,10 +16,12 @@
       <BaseUnit kg="1" m="-1" s="-2"/>
       <DisplayUnit name="bar" factor="1e-5" offset="0"/>
     </Unit>
+    <Unit name="Pa/s2"/>
     <Unit name="kg/s">
       <BaseUnit kg="1" s="-1"/>
       <DisplayUnit name="g/s" factor="1000" offset="0"/>
     </Unit>
+    <Unit name="kg/s3"/>
     <Unit name="mg/cycle"/>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
@@ -432,6 +434,24 @@
     </ScalarVariable>
     <ScalarVariable name="air_handover" valueReference="398" description="Air priority: the W_c reference follows the measured W_c during the hold (bumpless release)" causality="parameter" variability="fixed">
       <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="obs_sigma[1]" valueReference="339" description="Law-path observer: measurement noise sigma of p_im (0 = unfiltered)" causality="parameter" variability="fixed">
+      <Real unit="Pa" displayUnit="bar" min="0" max="1000000" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="obs_sigma[2]" valueReference="368" description="Law-path observer: measurement noise sigma of p_em (0 = unfiltered)" causality="parameter" variability="fixed">
+      <Real unit="Pa" displayUnit="bar" min="0" max="1000000" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="obs_sigma[3]" valueReference="369" description="Law-path observer: measurement noise sigma of W_c (0 = unfiltered)" causality="parameter" variability="fixed">
+      <Real unit="kg/s" displayUnit="g/s" min="0" max="1000000" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="obs_accel[1]" valueReference="384" description="Law-path observer: rate of change of the model error of p_im" causality="parameter" variability="fixed">
+      <Real unit="Pa/s2" min="1e-9" max="1000000000000" start="3000"/>
+    </ScalarVariable>
+    <ScalarVariable name="obs_accel[2]" valueReference="385" description="Law-path observer: rate of change of the model error of p_em" causality="parameter" variability="fixed">
+      <Real unit="Pa/s2" min="1e-9" max="1000000000000" start="100000"/>
+    </ScalarVariable>
+    <ScalarVariable name="obs_accel[3]" valueReference="386" description="Law-path observer: rate of change of the model error of W_c" causality="parameter" variability="fixed">
+      <Real unit="kg/s3" min="1e-9" max="1000000000000" start="0.04"/>
     </ScalarVariable>
     <ScalarVariable name="diag_tau" valueReference="370" description="Diagnosis residual filter time constant (docs/diagnosis.md)" causality="parameter" variability="fixed">
       <Real unit="s" min="0.02" max="2" start="0.2"/>

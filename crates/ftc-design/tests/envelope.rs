@@ -299,3 +299,51 @@ fn no_false_alarm_from_a_default_start_away_from_the_plant() {
         }
     }
 }
+
+/// The worst settled response of `alg` at constant operating points with the issue's sensor
+/// noise: (u_egr p2p after removing a straight line over the last 8 s [%], true
+/// |x_egr − x_egr^d| and |λ_O − λ_O^d| over that window, convergence time [s]), with the
+/// law-path observer (`obs_sigma` at the noise's σ) or without (`obs_sigma` = 0).
+fn noisy_worst(alg: Algorithm, op: (f64, f64), start: Option<(f64, f64)>, observer: bool, seed: u64) -> [f64; 4] {
+    let obs_sigma = if observer { Noise::realistic(0).sigma } else { [0.0; 3] };
+    let p = Params { algorithm: alg, obs_sigma, ..Params::default() };
+    let cfg = RunConfig {
+        drive: Drive::Constant(op.0, op.1),
+        plant_start: start,
+        noise: Some(Noise::realistic(seed)),
+        ..RunConfig::thesis(20.0)
+    };
+    let tr = run_cfg(&p, &cfg).unwrap();
+    let late = tr.iter().filter(|s| s.t >= 12.0 - 1e-9);
+    let (x, l) = late
+        .fold((0.0f64, 0.0f64), |(x, l), s| (x.max((s.x_egr - s.x_ref).abs()), l.max((s.lambda - s.lambda_ref).abs())));
+    [settled_p2p(&tr, 12.0, |s| s.u_egr), x, l, convergence_time(&tr, 0.01, 0.05)]
+}
+
+/// Issue 9 with the issue's sensor noise and the law-path observer
+/// (docs/controller.md#law-path-observer): at the envelope's corners and centre, from the
+/// set-point positions and from a far start, the settled u_egr moves by at most 6 %
+/// peak-to-peak, the true x_egr stays within 0.01 and λ_O within 0.05 of their set-points over
+/// the last 8 s, and the run converges within 5 s. Without the observer (the noise straight in
+/// the law) the same runs at 1000 rpm / 50 mg move u_egr by 15–18 % and x_egr by 0.02–0.026 and
+/// converge only after 19 s (checked in the last part, so the test can fail).
+#[test]
+fn noise_is_kept_out_of_the_commands_by_the_law_path_observer() {
+    let mut seed = 900;
+    for alg in ALGS {
+        for op in OPS {
+            for start in [None, Some(STARTS[2])] {
+                seed += 1;
+                let [pp, x, l, c] = noisy_worst(alg, op, start, true, seed);
+                let what = format!("{alg:?} at {op:?} from {start:?}");
+                assert!(pp <= 6.0, "{what}: u_egr p2p {pp:.2} %");
+                assert!(x <= 0.01 && l <= 0.05, "{what}: x_egr deviation {x:.4}, λ_O {l:.3}");
+                assert!(c <= 5.0, "{what}: converged after {c:.2} s");
+            }
+        }
+    }
+    for alg in ALGS {
+        let [pp, x, _, _] = noisy_worst(alg, (1000.0, 50.0), None, false, 7);
+        assert!(pp > 6.0 && x > 0.01, "{alg:?} without the observer: p2p {pp:.2} %, x_egr deviation {x:.4}");
+    }
+}

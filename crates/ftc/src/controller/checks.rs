@@ -74,6 +74,7 @@ impl Controller {
             return Err("the estimates adapt before the first sample".to_string());
         }
         self.o2.check(&self.plant, self.started)?;
+        self.est.check(self.started)?;
         if !(0.0..=crate::smoke::U_DELTA_MAX_CAP).contains(&self.out.u_delta_max) {
             return Err(format!(
                 "smoke limit u_delta_max = {} is outside [0, {}]",
@@ -168,6 +169,7 @@ impl Controller {
             return Err("a diagnosis output is not finite".to_string());
         }
         self.diag.check(&self.plant, self.p.sample_period, &self.p.diag_tuning())?;
+        self.est.check_finite()?;
         self.leak.check()
     }
 
@@ -223,6 +225,30 @@ mod tests {
         }
         // A fresh controller (nothing sampled, observer not primed) is valid.
         Controller::new(Params::default(), PlantParams::default()).unwrap().revalidate().unwrap();
+    }
+
+    /// The law-path observer's state (docs/controller.md#law-path-observer) is checked when a
+    /// state is restored and after every sample.
+    #[test]
+    fn revalidate_checks_the_law_path_observer() {
+        type Corrupt = fn(&mut Controller);
+        let cases: [(&str, Corrupt); 6] = [
+            ("not finite", |c| c.est.x[2] = f64::NAN),
+            ("bound", |c| c.est.b[2] = 1e3),
+            ("not finite", |c| c.est.b[1] = f64::INFINITY),
+            ("not finite", |c| c.est.rate[0] = f64::NAN),
+            ("not positive", |c| c.est.x[0] = -1.0),
+            ("primed", |c| c.est.primed = false),
+        ];
+        for (want, corrupt) in cases {
+            let mut c = sampled();
+            corrupt(&mut c);
+            let e = c.revalidate().unwrap_err();
+            assert!(e.contains(want), "{want}: {e}");
+        }
+        let mut c = sampled();
+        c.est.b[0] = f64::NAN;
+        assert!(c.check_finite().unwrap_err().contains("law-path observer"));
     }
 
     /// The diagnosis Enumeration is an item (1 = NONE) already before the first sample, and a

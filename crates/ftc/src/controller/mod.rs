@@ -2,7 +2,8 @@
 //! that follow the order of the control law (`docs/controller.md#structure-of-one-sample`):
 //!
 //! 1. `measure`: measurement conditioning — the safety clamps and, with `diag_ftc`, the
-//!    virtual sensor of an isolated sensor bias;
+//!    virtual sensor of an isolated sensor bias; `estimate`: the law-path observer of p_im,
+//!    p_em, W_c (docs/controller.md#law-path-observer), which the law and the allocation use;
 //! 2. `reference`: λ_O^d, x_egr^d from the map (or the inputs) → W_c^d, W_egr^d, p_im^d,
 //!    p_em^d (corrected transform, η_cmt and T_em at the set-point), set-point step detection,
 //!    the τ_f prefilter with derivative feed-forward and its detection gate;
@@ -33,6 +34,7 @@ use crate::smoke::OxygenObserver;
 mod adapt;
 mod allocate;
 mod checks;
+mod estimate;
 mod io;
 mod law;
 mod measure;
@@ -78,6 +80,8 @@ pub struct Controller {
     adapting: bool,
     /// Intake/exhaust oxygen observer of the smoke limit.
     o2: OxygenObserver,
+    /// The law's estimate of the noisy measurements (docs/controller.md#law-path-noise-filter).
+    est: estimate::LawEstimate,
     out: Output,
 }
 
@@ -121,6 +125,7 @@ impl Controller {
             air: AirHold::default(),
             adapting: false,
             o2: OxygenObserver::default(),
+            est: estimate::LawEstimate::default(),
             out,
             p,
         })
@@ -160,11 +165,14 @@ impl Controller {
         let (op_raw, op, p_im_air) = self.condition(y);
         // 2. Set-points, step detection, prefilter.
         let r = self.reference(t, y, &op);
-        // 3. Reduced model, sliding variables, gains, bumpless start, the law.
-        let lin = self.linearise(&op, &r.filt, &r.raw);
+        // 3. Reduced model, sliding variables, gains, bumpless start, the law, on the law's
+        //    estimate of the noisy measurements.
+        let op_law = self.law_estimate(&op);
+        let lin = self.linearise(&op_law, &r.filt, &r.raw);
         let law = self.sliding_law(&lin, r.w0);
         // 4. Compensation, inversion, rate limits, reallocation.
-        let a = self.allocate(&op, &lin.red, [law[0].v, law[1].v]);
+        let a = self.allocate(&op_law, &lin.red, [law[0].v, law[1].v]);
+        self.predict(&op_law, &r.filt, &lin.red, &a);
         // 5. Anti-windup integration and fault estimation.
         self.integrate_and_adapt(t, &lin, &law, &a);
         // 6. Leak estimate, diagnosis, replica, oxygen observer, detection.
