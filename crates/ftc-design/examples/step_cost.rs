@@ -1,6 +1,7 @@
 //! Cost of one `Controller::step` (ns), per algorithm, on recorded closed-loop measurements.
 //!
-//! `cargo run --release -p ftc-design --example step_cost`
+//! `cargo run --release -p ftc-design --example step_cost [-- --set key=json_value]` (the
+//! overrides of `ftc_design::cli::with_overrides`, e.g. `--set 'obs_sigma=[500,1000,0.002]'`)
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -36,9 +37,10 @@ fn main() {
         plant.set_inputs(Inputs { n_e, u_delta: u_d, u_egr: o.u_egr, u_vgt: o.u_vgt });
         plant.do_step(0.01).unwrap();
     }
+    let args: Vec<String> = std::env::args().collect();
+    let base = ftc_design::cli::with_overrides(Params::default(), &args).unwrap_or_else(|e| panic!("{e}"));
     for alg in Algorithm::ALL {
-        let mut c =
-            Controller::new(Params { algorithm: alg, ..Params::default() }, airpath::Params::default()).unwrap();
+        let mut c = Controller::new(Params { algorithm: alg, ..base.clone() }, airpath::Params::default()).unwrap();
         let t0 = Instant::now();
         let mut acc = 0.0;
         for (k, y) in ys.iter().enumerate() {
