@@ -97,13 +97,16 @@ impl Controller {
         // alternate from sample to sample (±rate·Ts) while the estimates could not adapt. The
         // EGR serves the W_c row with the VGT's flow (1 + Δ̂2)·W_nom, which is only right with
         // the estimate; the non-adaptive laws keep the EGR-first order (measured:
-        // docs/controller.md#anti-windup).
+        // docs/controller.md#anti-windup). An EGR held closed by the air priority is not merely
+        // slew-rate limited either: with the VGT first it stayed at its closed limit while p_em
+        // rose above its reference (S2 up to 0.19 at 1000 rpm / 210 mg from (0, 100) %).
         let at_limit = |q: Position, lo: f64, hi: f64| q.sat != 0 && (q.raw <= lo || q.raw >= hi);
         let vgt_first = adaptive
             && pe.sat != 0
             && at_limit(pv, p.u_vgt_min, p.u_vgt_max)
             && !at_limit(pe, p.u_egr_min, p.u_egr_max)
-            && hold_e.is_none(); // a held (stuck) EGR is never re-commanded
+            && hold_e.is_none() // a held (stuck) EGR is never re-commanded
+            && !self.air.active;
         if pe.sat != 0 && !vgt_first {
             // EGR saturated: the VGT serves the p_em row with the EGR flow really obtained.
             let u1 = (1.0 + d[0]) * egr_flow(pp, pe.pos, op.p_im, op.p_em, op.T_em) + leak_c;
@@ -212,6 +215,33 @@ mod tests {
             assert!((wn - w).abs() < 1e-9 * w && (u - w).abs() < 1e-9 * w, "{wn} {u} vs {w}");
         }
         assert!((a.pe.pos - nd.u_egr).abs() < 1e-6 && (a.pv.pos - nd.u_vgt).abs() < 1e-6);
+    }
+
+    /// An EGR held closed by the air priority is not re-commanded for the W_c row when the VGT is
+    /// at a range limit (the adaptive laws' VGT-first order): the VGT serves the p_em row with the
+    /// EGR flow really obtained, as with any saturated EGR.
+    #[test]
+    fn air_priority_hold_keeps_the_egr_first_order() {
+        let (mut c, op) = at_default();
+        c.p.algorithm = crate::params::Algorithm::ISM_ADAPTIVE;
+        c.p.rate_egr = 0.0;
+        c.p.rate_vgt = 0.0;
+        c.air.active = true;
+        let red = c.linearise(&op, &c.filt.clone(), &c.prev_raw.clone()).red;
+        let nd = map_lookup(op.n_e, op.u_delta);
+        // The map's EGR flow (inside the EGR range) and 1.5 times the turbine flow of a fully
+        // open VGT (beyond the VGT range).
+        let w = [
+            egr_flow(&c.plant, nd.u_egr, op.p_im, op.p_em, op.T_em),
+            1.5 * vgt_flow(&c.plant, c.p.u_vgt_max, op.p_em, op.T_em),
+        ];
+        let a = c.allocate(&op, &red, red.sdot(w));
+        assert_eq!(a.pe.pos, c.p.u_egr_min, "{:?}", a.pe);
+        // The EGR row's flow is the one the closed EGR passes, and row 2 uses it.
+        assert!((a.u[0] - a.w_nom[0]).abs() <= 1e-12, "{:?} vs {:?}", a.u, a.w_nom);
+        assert_eq!(a.sat[0], 1, "{:?}", a.pe);
+        let u1 = (red.sdot(w)[1] - red.n[1] - red.g[1][0] * a.u[0]) / red.g[1][1];
+        assert!((a.u[1] - u1).abs() <= 1e-9 * u1.abs(), "{:?} vs {u1}", a.u);
     }
 
     /// Reallocation: when the EGR saturates, the VGT serves the p_em row with the EGR flow

@@ -72,6 +72,9 @@ pub(super) struct AirHold {
     pub t_arm: f64,
 }
 
+/// The lowest factor of the W_c^d lowering after an air-priority hold.
+pub(super) const AIR_K_MIN: f64 = 0.5;
+
 impl AirHold {
     /// One sample at `t` with the relative turbo-speed lag `d` = 1 − ω_t/ω_t^d (against the
     /// unfiltered set-point). The first sample (`first`) arms the hold if `arm` and `d` >
@@ -139,21 +142,27 @@ impl Controller {
             self.filt = Prefilter::new([op.W_c, op.p_em, op.p_im, w0[0], w0[1]]);
         }
         self.filt.update([raw.W_c, raw.p_em, raw.p_im, raw.W_egr, raw.W_t], h, p.tau_f);
-        // While the air priority holds the EGR, the W_c reference follows the measured W_c (the
-        // W_c row is given up), so that at the release it starts bumpless and reaches W_c^d with
-        // the prefilter's τ_f (docs/controller.md#air-priority).
-        if self.air.active && p.air_handover {
-            self.filt.y[0] = op.W_c;
-            self.filt.dy[0] = (raw.W_c - op.W_c) / p.tau_f;
-        }
-        // After a hold (until the next step) W_c^d is lowered by the factor 1 − air_wc·ℓ, ℓ the
+        // After a hold (until the next step) W_c^d is lowered by the factor k = 1 − air_wc·ℓ, ℓ the
         // turbo-speed correction's lag against the prefiltered ω_t^d (zero at every steady state),
-        // so that the EGR does not take the turbine's flow while it still spins up.
-        let mut filt = self.filt;
-        if self.air.armed && !self.air.active && self.omega_f > 0.0 {
-            let l = ((self.omega_f - op.omega_t) / self.omega_f).max(0.0);
-            filt.y[0] *= 1.0 - p.air_wc * l;
+        // so that the EGR does not take the turbine's flow while it still spins up; k is bounded
+        // below by `AIR_K_MIN` (a W_c^d lowered without bound would be negative).
+        let k = if self.air.armed && (!self.air.active || p.air_handover) && self.omega_f > 0.0 {
+            (1.0 - p.air_wc * ((self.omega_f - op.omega_t) / self.omega_f).max(0.0)).max(AIR_K_MIN)
+        } else {
+            1.0
+        };
+        // While the air priority holds the EGR, the W_c reference follows the measured W_c (the
+        // W_c row is given up): the prefilter state is W_c/k, so that the lowered reference is
+        // the measured W_c during the hold and at the release, which is therefore bumpless (with
+        // the state at W_c the lowering made the reference jump by ℓ·W_c at the release, and the
+        // law's re-opening of the EGR undershot W_c^d: λ_O fell below its tolerance); from there
+        // it reaches W_c^d with the prefilter's τ_f (docs/controller.md#air-priority).
+        if self.air.active && p.air_handover {
+            self.filt.y[0] = op.W_c / k;
+            self.filt.dy[0] = (raw.W_c - self.filt.y[0]) / p.tau_f;
         }
+        let mut filt = self.filt;
+        filt.y[0] *= k;
         if lags(p, &raw, &filt) {
             self.last_step = t;
         }
@@ -211,6 +220,50 @@ mod tests {
         assert!(k > 1, "a 50 % step passed the gate after {k} samples");
         f.update([raw.W_c, raw.p_em, raw.p_im, raw.W_egr, raw.W_t], p.sample_period, p.tau_f);
         assert!(!lags(&p, &raw, &f));
+    }
+
+    /// The release of an air-priority hold is bumpless: at the sample the hold ends, the lowered
+    /// W_c reference is the measured W_c up to one sample's change, not the measured W_c lowered
+    /// by the factor 1 − air_wc·ℓ (ℓ here above 0.1).
+    #[test]
+    fn air_hold_release_is_bumpless() {
+        use airpath::Params as PlantParams;
+        let p = Params::default();
+        let mut c = Controller::new(p.clone(), PlantParams::default()).unwrap();
+        // A slow turbocharger: the lag against ω_t^d arms the hold; constant measurements stall
+        // the lag, so the hold ends after air_stall.
+        // (About the plant at 1000 rpm / 90 mg, EGR closed, VGT open.)
+        let y = Measurements {
+            n_e: 1000.0,
+            u_delta: 90.0,
+            p_im: 1.09e5,
+            p_em: 1.14e5,
+            W_c: 0.13,
+            omega_t: 3300.0,
+            ..Measurements::default()
+        };
+        let mut released = false;
+        for k in 0..1000 {
+            let t = k as f64 * p.sample_period;
+            let mut probe = c.clone();
+            let (_, op, _) = probe.condition(&y);
+            let r = probe.reference(t, &y, &op);
+            if k == 0 {
+                assert!(probe.air.active, "the hold did not arm");
+            }
+            if c.air.active && !probe.air.active {
+                let l = (probe.omega_f - op.omega_t) / probe.omega_f;
+                assert!(l > 0.1, "lag {l}");
+                // Lowering the measured W_c by ℓ would jump by ℓ·W_c; one sample of the prefilter
+                // and of ℓ (the prefiltered ω_t^d rises) moves it by a few per cent of that.
+                let jump = (r.filt.y[0] - op.W_c).abs();
+                assert!(jump <= 0.1 * p.air_wc * l * op.W_c, "W_c reference jumped by {jump} at the release (ℓ = {l})");
+                released = true;
+                break;
+            }
+            c.step(t, &y);
+        }
+        assert!(released, "the hold did not end");
     }
 
     /// The air-priority hold: armed only at the first sample with a large lag and `arm`; it ends
