@@ -90,3 +90,33 @@ fn no_false_alarm_on_corner_step_cycles() {
     }
     assert!(fails.is_empty(), "{} false alarms:\n{}", fails.len(), fails.join("\n"));
 }
+
+/// Regression: the intake-balance EGR flow (`W_egr_meas`, which the leak estimate and the smoke
+/// limit's oxygen observer use) follows the plant's EGR flow through speed steps. The plant holds
+/// its inputs over a sample, so the cylinder flow of the balance must be evaluated with the speed
+/// of the past interval. With the new speed the sample of each 1000 ↔ 2000 rpm step was off by
+/// the change of W_ei (STA at 130 mg: 0.208 instead of 0.034 kg/s up, −0.110 instead of 0.209
+/// down; largest error 0.318 kg/s); now 0.039 kg/s, the one sample that the balance's backward
+/// difference lags the valve flow when p_em moves with the speed.
+#[test]
+fn measured_egr_flow_follows_speed_steps() {
+    let s = |t0: f64, from: (f64, f64), to: (f64, f64)| Segment { t0, from, to, ramp: 0.0 };
+    let (lo, hi) = ((1000.0, 130.0), (2000.0, 130.0));
+    let drive = Drive::Fast(FastCycle {
+        segments: vec![s(0.0, lo, lo), s(6.0, lo, hi), s(12.0, hi, lo), s(18.0, lo, (2000.0, 60.0))],
+    });
+    let mut worst = (0.0f64, 0.0);
+    for alg in [Algorithm::STA, Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
+        let p = Params { algorithm: alg, ..Params::default() };
+        let cfg = RunConfig { drive: drive.clone(), ..RunConfig::thesis(24.0) };
+        let tr = run_cfg(&p, &cfg).unwrap();
+        for x in tr.iter().filter(|x| x.t > 2.0) {
+            let e = (x.diag[0] - x.diag[2]).abs();
+            if e > worst.0 {
+                worst = (e, x.t);
+            }
+        }
+    }
+    eprintln!("largest |W_egr_meas - W_egr| {:.4} kg/s at {:.2} s", worst.0, worst.1);
+    assert!(worst.0 < 0.06, "intake-balance EGR flow off by {:.4} kg/s at {:.2} s", worst.0, worst.1);
+}

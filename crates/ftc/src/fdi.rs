@@ -6,8 +6,8 @@
 //!   is cleared when |Δ̂| stays below half its threshold for the hold time.
 //! * Additive EGR leak (scenario F4; outside the multiplicative fault model, docs/controller.md#additive-leak):
 //!   the EGR flow is *measured* through the intake-manifold balance
-//!   W_egr = W_ei(p_im, n_e) − W_c + ṗ_im/k1 (W_ei from the same η_vol model as the plant, W_c and
-//!   p_im measured). While the valve is commanded closed (≤ `leak_test_pos`) for longer than
+//!   W_egr = W_ei(p_im, n_e) − W_c + ṗ_im/k1 (n_e the speed the plant held over the sample, W_ei
+//!   from the same η_vol model as the plant, W_c and p_im measured). While the valve is commanded closed (≤ `leak_test_pos`) for longer than
 //!   `leak_settle` (dead time and lags), W_nom ≈ 0 and the balance flow minus the (small)
 //!   nominal valve flow is the leak: leak_hat follows it with time constant `leak_tau`. With the
 //!   valve open the estimate is held. `fault_leak` is raised when leak_hat > `leak_threshold`

@@ -10,7 +10,12 @@
 //!   (plant D4, C6),
 //!
 //! with W_c measured, W_ei from η_vol (plant C2), W_f from the fuel injected (plant C3) and W_egr
-//! from the intake balance (W_ei − W_c + ṗ_im/k1, the leak estimator's `w_egr_meas`). Each state
+//! the larger of the intake balance's (W_ei − W_c + ṗ_im/k1 at the speed the plant held over the
+//! sample, the leak estimator's `w_egr_meas`) and the valve model's at the position that acted
+//! (plant E5): with the p_im noise the ṗ_im term alone is ±0.02 kg/s, and the balance
+//! lags the valve flow by a sample when p_em moves with a speed step; an EGR flow that is too
+//! small shows more oxygen than the cylinders get (λ_O 1.1996 after 1000 → 2000 rpm at 210 mg,
+//! ISM with noise, before; ≥ 1.206 on the outside evaluation's corner-step cycles after). Each state
 //! is advanced by the exact solution of its linear equation over one sample (stable at any
 //! sample period). The limit is u_δ,max = W_ei X̂_Oim / (λ_min (O/F)_s) / (n_cyl 1e-6/120 · n_e)
 //! with the smaller of W_ei X̂_Oim now and at the end of the coming sample, over which the fuel

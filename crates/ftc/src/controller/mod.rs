@@ -158,6 +158,9 @@ impl Controller {
         // 1. Measurement conditioning: the diagnosis sees the raw (clamped) measurements, the
         //    control law the virtual-sensor corrected ones.
         let (op_raw, op, p_im_air) = self.condition(y);
+        // The speed the plant held over the past interval (its inputs are not interpolated):
+        // the intake balance over that interval uses it (`monitor`).
+        let n_e_held = if self.started { self.prev_n_e } else { op.n_e };
         // 2. Set-points, step detection, prefilter.
         let r = self.reference(t, y, &op);
         // 3. Reduced model, sliding variables, gains, bumpless start, the law.
@@ -168,7 +171,7 @@ impl Controller {
         // 5. Anti-windup integration and fault estimation.
         self.integrate_and_adapt(t, &lin, &law, &a);
         // 6. Leak estimate, diagnosis, replica, oxygen observer, detection.
-        let m = self.monitor(t, &op, &op_raw, p_im_air, &a);
+        let m = self.monitor(t, &op, &op_raw, p_im_air, n_e_held, &a);
         self.started = true;
         // 7. Outputs.
         self.write_outputs(&op, &r, &lin, &law, &a, &m)

@@ -26,22 +26,27 @@ pub(super) struct Monitor {
 impl Controller {
     /// The FDI stage at time `t`: `op` the operating point of the control law, `op_raw` the
     /// clamped raw measurements the diagnosis sees, `p_im_air` the law's p_im without the ambient
-    /// clamp (smoke limit), `a` this sample's commands.
+    /// clamp (smoke limit), `n_e_held` the speed the plant held over the past interval (the
+    /// previous sample's; this sample's at the first), `a` this sample's commands.
     pub(super) fn monitor(
         &mut self,
         t: f64,
         op: &Operating,
         op_raw: &Operating,
         p_im_air: f64,
+        n_e_held: f64,
         a: &Allocation,
     ) -> Monitor {
         let p = &self.p;
         let pp = &self.plant;
         let h = p.sample_period;
         // Leak estimate: intake-balance EGR flow against the nominal flow at the replica
-        // position (the valve position that acts now).
+        // position (the valve position that acts now). The balance covers the past interval,
+        // over which the plant held the previous speed: W_ei at its end is evaluated with that
+        // speed (after a step of n_e the new speed would put a flow that did not happen into
+        // the measured EGR flow, e.g. 0.157 instead of 0.032 kg/s at 1000 → 2000 rpm).
         let gated = t - self.last_step < p.fdi_gate - 1e-9;
-        let wei = w_ei(pp, &self.consts, op.p_im, op.n_e);
+        let wei = w_ei(pp, &self.consts, op.p_im, n_e_held);
         let w_nom_act = egr_flow(pp, self.replica.position(), op.p_im, op.p_em, op.T_em);
         let tune = LeakTuning {
             window: p.leak_window,
@@ -83,10 +88,14 @@ impl Controller {
         let wei_now = w_ei(pp, &self.consts, p_im_air, op.n_e);
         let p_im_next = (p_im_air + h * self.consts.k1 * (op.W_c + w_model - wei_now)).clamp(0.5 * p_im_air, p_im_air);
         let wei_air = [wei_now, w_ei(pp, &self.consts, p_im_next, op.n_e)];
+        // The past interval's EGR flow for the oxygen balance: the larger of the measured
+        // (intake balance; with the p_im noise its ṗ_im term alone is ±0.02 kg/s) and
+        // the valve model's at the position that acted, so that neither the noise nor a lag
+        // of the balance at a speed step shows more oxygen than the cylinders get.
         let flows = Flows {
             w_c: op.W_c,
             w_ei: wei,
-            w_egr: self.leak.w_egr_meas,
+            w_egr: self.leak.w_egr_meas.max(w_nom_act),
             w_egr_next,
             w_f: crate::model::w_f(&self.consts, op.u_delta, op.n_e),
             p_im: op.p_im,
