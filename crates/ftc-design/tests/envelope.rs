@@ -118,12 +118,13 @@ fn converges_from_far_plant_starts() {
 /// Limits of [`converges_from_far_plant_starts`] [s]. Before the boost floor and the turbo-speed
 /// correction (docs/controller.md#boost-floor) the worst cases on the envelope example's grid
 /// were 4.87 s bumpless and 4.66 s from the default start (CESTA_L2 at 1000 rpm / 50 mg from
-/// (0, 100) %); now 4.51 s and 4.40 s (ISM_ADAPTIVE at 1000 rpm / 90 mg from (0, 100) %, the
-/// turbocharger's spin-up at low exhaust energy). The 3 s bumpless are not reached; at
-/// that point no open-loop sequence that `examples/min_time.rs` searches converges within 3 s
-/// either (3.10 s, docs/controller.md#convergence-bound).
-const BUMPLESS_LIMIT: f64 = 4.5;
-const DEFAULT_LIMIT: f64 = 4.5;
+/// (0, 100) %); with the start-up air priority of session 6 3.96 s and 3.91 s (ISM_ADAPTIVE at
+/// 1000 rpm / 90 mg), and on this test's points VGSTA at 1000 rpm / 50 mg from (0, 100) % took
+/// 3.66 s bumpless; with its bumpless release (docs/controller.md#air-priority) the worst here is
+/// 3.48 s (VGSTA at 1000 rpm / 210 mg). The 3 s are not reached everywhere; the
+/// open-loop bound of `examples/min_time.rs` is 1.2–2.74 s (docs/controller.md#convergence-bound).
+const BUMPLESS_LIMIT: f64 = 3.6;
+const DEFAULT_LIMIT: f64 = 3.6;
 
 /// 300 s of the seeded fast cycle with the smoke limit: λ_O ≥ 1.2 at all times, no false alarm
 /// with and without sensor noise. Without the limit the same cycle goes below 1.0 (the test can
