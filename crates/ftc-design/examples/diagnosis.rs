@@ -13,13 +13,15 @@
 //! moves, and the flow-gain/leak/stuck hypotheses of a path are told apart only by a change of
 //! the valve flow (docs/diagnosis.md#isolability).
 //!
-//! `cargo run --release -p ftc-design --example diagnosis [-- --algs CESTA_L2,STA] [--quick] [--slow]`
+//! `cargo run --release -p ftc-design --example diagnosis [-- --algs CESTA_L2,STA] [--quick] [--slow] [--set key=json_value]`
 //! (`--slow`: also list the runs detected later than 2 s or isolated later than 3 s after the
-//! onset, the targets, with their fault/threshold ratio).
+//! onset, the targets, with their fault/threshold ratio; `--set`: the parameter overrides
+//! of `ftc_design::cli::with_overrides`, e.g. `--set 'obs_sigma=[500,1000,0.002]'`).
 
 use ftc::diagnosis::Class;
 use ftc::{Algorithm, Params};
-use ftc_design::diag_bench::{CASES, Res, first_alarm, quantile as pct, random_cases, run_case};
+use ftc_design::cli::with_overrides;
+use ftc_design::diag_bench::{CASES, Res, first_alarm, quantile as pct, random_cases, run_case_with};
 use ftc_design::sim::{Drive, FastCycle, Noise, RunConfig, run_cfg};
 
 /// Seed of the random slice.
@@ -59,6 +61,8 @@ fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick");
     let slow = args.iter().any(|a| a == "--slow");
+    // --set key=json_value (repeatable) overrides any parameter of every run.
+    let base_p = with_overrides(Params::default(), &args)?;
     let algs: Vec<Algorithm> = match args.iter().position(|a| a == "--algs") {
         Some(i) => args[i + 1]
             .split(',')
@@ -78,7 +82,7 @@ fn main() -> Result<(), String> {
                     for mag in mags {
                         for t0 in onsets {
                             seed += 1;
-                            let r = run_case(*alg, n, d, class, mag, t0, seed)?;
+                            let r = run_case_with(&base_p, *alg, n, d, class, mag, t0, seed)?;
                             print_case("", &r, slow);
                             res.push(r);
                         }
@@ -95,7 +99,7 @@ fn main() -> Result<(), String> {
             for &d in grid_d {
                 for t0 in onsets {
                     seed += 1;
-                    base.push(run_case(*alg, n, d, Class::NONE, 0.0, t0, seed)?);
+                    base.push(run_case_with(&base_p, *alg, n, d, Class::NONE, 0.0, t0, seed)?);
                 }
             }
         }
@@ -108,7 +112,7 @@ fn main() -> Result<(), String> {
     let mut nf_alarms = 0;
     let mut nf_time = 0.0;
     for alg in &algs {
-        let p = Params { algorithm: *alg, ..Params::default() };
+        let p = Params { algorithm: *alg, ..base_p.clone() };
         for noise in [false, true] {
             let fast: &[u64] = if quick { &[7] } else { &[7, 8] };
             let mut cfgs = vec![("thesis".to_string(), RunConfig::thesis(180.0))];
@@ -145,7 +149,7 @@ fn main() -> Result<(), String> {
     let per_class = if quick { 4 } else { 28 };
     let mut rres: Vec<Res> = vec![];
     for c in random_cases(RANDOM_SEED, per_class, &algs) {
-        let r = run_case(c.alg, c.point.0, c.point.1, c.class, c.mag, c.t0, c.seed)?;
+        let r = run_case_with(&base_p, c.alg, c.point.0, c.point.1, c.class, c.mag, c.t0, c.seed)?;
         print_case(" (random)", &r, slow);
         rres.push(r);
     }

@@ -160,7 +160,22 @@ impl Res {
 
 /// One faulty run: algorithm, grid point, class, magnitude, onset, noise seed.
 pub fn run_case(alg: Algorithm, n: f64, d: f64, class: Class, mag: f64, t0: f64, seed: u64) -> Result<Res, String> {
-    let p = Params { algorithm: alg, ..Params::default() };
+    run_case_with(&Params::default(), alg, n, d, class, mag, t0, seed)
+}
+
+/// [`run_case`] with the parameters `base` (its algorithm replaced by `alg`).
+#[allow(clippy::too_many_arguments)]
+pub fn run_case_with(
+    base: &Params,
+    alg: Algorithm,
+    n: f64,
+    d: f64,
+    class: Class,
+    mag: f64,
+    t0: f64,
+    seed: u64,
+) -> Result<Res, String> {
+    let p = Params { algorithm: alg, ..base.clone() };
     let up = if matches!(class, Class::EGR_STUCK | Class::VGT_STUCK) {
         mag > 0.0
     } else {
