@@ -55,8 +55,8 @@ impl Controller {
         // its flag also for the non-adaptive algorithms.
         let open =
             |k: usize, model: usize| dg.path[k] == Class::UNKNOWN && !dg.sensor.is_specific() && dg.consistent[model];
-        o.fault_egr = dg.path[0] == Class::EGR_FLOW || (self.det.flag[0] && open(0, 0));
-        o.fault_vgt = dg.path[1] == Class::VGT_FLOW || (self.det.flag[1] && open(1, 3));
+        o.fault_egr = dg.path[0] == Class::EGR_FLOW || (self.det.flag[0] && open(0, 0) && dg.flow_favoured[0]);
+        o.fault_vgt = dg.path[1] == Class::VGT_FLOW || (self.det.flag[1] && open(1, 3) && dg.flow_favoured[1]);
         // The fault types follow their flags: the sign of the isolated flow gain once the
         // diagnosis has isolated it (also for the non-adaptive algorithms), else the Δ̂
         // detector's; 0 while the flag is down.

@@ -34,6 +34,15 @@ impl Fit {
     }
 }
 
+/// The noise variance of the likelihood ratio relative to σ² for the best model's score `sb`
+/// (its mean squared fit error over σ²): `sb` itself where the data are cleaner than σ (no
+/// sensor noise: the best model's fit error is then the better estimate of what the other models
+/// must exceed, the F-test of an unknown variance), at least `fit_lr_floor`², at most 1.
+fn lr_noise(t: &Tuning, sb: f64) -> f64 {
+    let lo = (t.fit_lr_floor * t.fit_lr_floor).clamp(1e-6, 1.0);
+    if sb.is_finite() { sb.clamp(lo, 1.0) } else { 1.0 }
+}
+
 /// Parametric tests of one actuator path: the fault models of the path fitted to the data since
 /// the path's CUSUM left zero.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -95,12 +104,35 @@ impl PathTest {
             return c;
         }
         let sb = s[..m].iter().copied().fold(f64::INFINITY, f64::min);
-        let n_ind = f64::from(self.n) * h / (2.0 * t.tau);
+        let n_ind = f64::from(self.n) * h / (2.0 * t.tau) / lr_noise(t, sb);
         let limit = self.accept_limit(t, sigma);
         for i in 0..m {
             c[i] = c[i] && s[i] <= limit && (s[i] - sb) * n_ind < t.fit_lr;
         }
         c
+    }
+
+    /// Whether model `i` fits the data better than every other consistent model (`c`, from
+    /// [`PathTest::consistent`]) by at least the likelihood ratio `lr` (the measure of
+    /// [`PathTest::decide`]); true once the others are rejected, false with less than `fit_min`
+    /// of data. The flags of the controller raise a flow-gain flag while the path is UNKNOWN only
+    /// when the data favour the flow-gain model (docs/diagnosis.md#outputs-and-flags).
+    pub(crate) fn favoured(
+        &self,
+        t: &Tuning,
+        s: &[f64; 3],
+        c: &[bool; 3],
+        m: usize,
+        i: usize,
+        lr: f64,
+        h: f64,
+    ) -> bool {
+        if f64::from(self.n) * h < t.fit_min || !c[i] {
+            return false;
+        }
+        let sb = s[..m].iter().copied().fold(f64::INFINITY, f64::min);
+        let n_ind = f64::from(self.n) * h / (2.0 * t.tau) / lr_noise(t, sb);
+        (0..m).filter(|j| *j != i && c[*j]).all(|j| (s[j] - s[i]) * n_ind >= lr)
     }
 
     /// The model that is accepted (score ≤ [`PathTest::accept_limit`]) and better than every
@@ -116,7 +148,7 @@ impl PathTest {
         if sb.is_nan() || sb > self.accept_limit(t, sigma) {
             return None;
         }
-        let n_ind = f64::from(self.n) * h / (2.0 * t.tau);
+        let n_ind = f64::from(self.n) * h / (2.0 * t.tau) / lr_noise(t, sb);
         let separated = (0..m).filter(|i| *i != best).all(|i| (s[i] - sb) * n_ind >= t.fit_lr);
         separated.then_some(best)
     }

@@ -44,6 +44,13 @@ pub struct Tuning {
     pub fit_rel: f64,
     /// … and every other model is worse by at least this likelihood ratio (see `decide`).
     pub fit_lr: f64,
+    /// The likelihood ratio's noise level is the best model's rms fit error where it is below
+    /// σ, but at least this fraction of σ (1: always σ; `fit::lr_noise`).
+    pub fit_lr_floor: f64,
+    /// While a path is UNKNOWN its flow-gain flag is raised only if the data favour the
+    /// flow-gain model over every other consistent model by this likelihood ratio
+    /// (`fit::PathTest::favoured`; −∞: whenever it is consistent).
+    pub flag_lr: f64,
     /// Least amount of data for a parametric decision [s].
     pub fit_min: f64,
     /// A structural signature must be stable this long before it is reported [s].
@@ -70,6 +77,8 @@ impl Tuning {
         fit_accept: 3.0,
         fit_rel: 0.02,
         fit_lr: 12.0,
+        fit_lr_floor: 0.3,
+        flag_lr: 0.0,
         fit_min: 0.5,
         confirm: 0.6,
         clear: 5.0,
@@ -111,6 +120,10 @@ pub struct DiagOut {
     /// Whether each of these models is still consistent with the data of the episode
     /// (`fit::PathTest::consistent`; all true while a path has no data).
     pub consistent: [bool; 5],
+    /// Whether the data favour the EGR and the VGT flow-gain model over the path's other
+    /// consistent models (`fit::PathTest::favoured` with `flag_lr`).
+    #[serde(default)]
+    pub flow_favoured: [bool; 2],
 }
 
 /// The diagnosis state.
@@ -436,6 +449,10 @@ impl Diagnoser {
         let c0 = self.paths[0].consistent(t, t.fit_sigma[0], &sc0, 3, ex0, h);
         let c1 = self.paths[1].consistent(t, t.fit_sigma[1], &sc1, 2, [false; 3], h);
         o.consistent = [c0[0], c0[1], c0[2], c1[0], c1[1]];
+        o.flow_favoured = [
+            self.paths[0].favoured(t, &sc0, &c0, 3, 0, t.flag_lr, h),
+            self.paths[1].favoured(t, &sc1, &c1, 2, 0, t.flag_lr, h),
+        ];
         match self.path[0] {
             Class::EGR_FLOW => o.delta_egr = self.paths[0].fits[0].theta(),
             Class::EGR_LEAK => o.leak = self.paths[0].fits[1].theta(),
