@@ -217,3 +217,60 @@ fn fault_types_follow_the_flags() {
         );
     }
 }
+
+/// A run held at one operating point (no set-point step after the onset), with sensor noise.
+fn constant_point(alg: Algorithm, n: f64, d: f64, class: Class, mag: f64, seed: u64) -> Vec<ftc_design::sim::Sample> {
+    let cfg = RunConfig {
+        drive: Drive::Constant(n, d),
+        noise: Some(Noise::realistic(seed)),
+        faults: faults(class, mag, 10.0),
+        ..RunConfig::thesis(20.0)
+    };
+    run_cfg(&Params { algorithm: alg, ..Params::default() }, &cfg).unwrap()
+}
+
+/// Regression: at a constant operating point a leak and a flow-gain fault of the EGR valve are
+/// not isolable until the valve flow changes (docs/diagnosis.md#isolability), and CESTA's Δ̂
+/// detector, which takes up part of a leak, raised `fault_egr` while both models were consistent
+/// (12 of the 24 wrong-class runs of the `--slow` benchmark, all leaks, 4 leak runs of CESTA_L2).
+/// `fault_egr` is now raised while the path is UNKNOWN only when the data favour the flow-gain
+/// model (docs/diagnosis.md#outputs-and-flags). Fails before that change (CESTA at 1000 rpm / 210 mg).
+#[test]
+fn no_flow_flag_under_a_leak_at_a_constant_point() {
+    let mut seed = 4200u64;
+    for (alg, n, d) in [
+        (Algorithm::CESTA, 1000.0, 210.0),
+        (Algorithm::CESTA, 1500.0, 130.0),
+        (Algorithm::CESTA, 2000.0, 50.0),
+        (Algorithm::CESTA_L2, 1500.0, 130.0),
+    ] {
+        seed += 1;
+        let tr = constant_point(alg, n, d, Class::EGR_LEAK, 0.015, seed);
+        assert!(tr.iter().any(|s| s.t > 10.0 && s.diagnosis != Class::NONE), "{alg:?} ({n}, {d}): leak not detected");
+        if let Some(s) = tr.iter().find(|s| s.flags[0] || s.flags[1]) {
+            panic!("{alg:?} ({n}, {d}): flow flag under a leak at t {} ({:?})", s.t, s.diagnosis);
+        }
+    }
+    // The stuck EGR valve of the benchmark that raised `fault_egr` under CESTA_L2 on main.
+    let r = run_case(Algorithm::CESTA_L2, 1000.0, 210.0, Class::EGR_STUCK, 1.0, 10.0, 4300).unwrap();
+    assert!(!r.wrong, "wrong-class flag: {r:?}");
+}
+
+/// Without sensor noise the best model's fit error is below σ, and the likelihood ratio of the
+/// flow-gain against the leak model is measured against it (`fit::lr_noise`): the thesis
+/// scenario F1 (EGR +10 % at 65 s, 1800 rpm / 140 mg until 80 s) is isolated, and flagged by the
+/// non-adaptive STA, within 3 s of the onset instead of at the next set-point step 15 s later
+/// (15.49 s on main; ISM 5.24 s).
+#[test]
+fn a_positive_egr_flow_fault_at_a_constant_point_is_flagged_within_3_s_by_sta() {
+    let sc = ftc_design::sim::scenarios().into_iter().find(|s| s.name == "F1").unwrap();
+    for alg in [Algorithm::STA, Algorithm::ISM] {
+        let p = Params { algorithm: alg, ..Params::default() };
+        let tr = ftc_design::sim::run(&p, &sc, 80.0).unwrap();
+        let m = ftc_design::sim::metrics(&tr, &sc, p.sample_period);
+        assert!(m.delay[0] <= 3.0, "{alg:?} F1: fault_egr delay {} s", m.delay[0]);
+        let iso = tr.iter().find(|s| s.diagnosis == Class::EGR_FLOW).map(|s| s.t - 65.0);
+        assert!(iso.is_some_and(|t| t <= 3.0), "{alg:?} F1: isolation {iso:?}");
+        assert!(tr.iter().all(|s| !s.flags[2]), "{alg:?} F1: leak flag");
+    }
+}
