@@ -234,10 +234,11 @@ fn constant_point(alg: Algorithm, n: f64, d: f64, class: Class, mag: f64, seed: 
 /// detector, which takes up part of a leak, raised `fault_egr` while both models were consistent
 /// (12 of the 24 wrong-class runs of the `--slow` benchmark, all leaks, 4 leak runs of CESTA_L2).
 /// `fault_egr` is now raised while the path is UNKNOWN only when the data favour the flow-gain
-/// model (docs/diagnosis.md#outputs-and-flags). Fails before that change (CESTA at 1000 rpm / 210 mg).
+/// model (docs/diagnosis.md#outputs-and-flags). Every case failed before that change.
 #[test]
 fn no_flow_flag_under_a_leak_at_a_constant_point() {
     let mut seed = 4200u64;
+    let mut bad = vec![];
     for (alg, n, d) in [
         (Algorithm::CESTA, 1000.0, 210.0),
         (Algorithm::CESTA, 1500.0, 130.0),
@@ -248,12 +249,15 @@ fn no_flow_flag_under_a_leak_at_a_constant_point() {
         let tr = constant_point(alg, n, d, Class::EGR_LEAK, 0.015, seed);
         assert!(tr.iter().any(|s| s.t > 10.0 && s.diagnosis != Class::NONE), "{alg:?} ({n}, {d}): leak not detected");
         if let Some(s) = tr.iter().find(|s| s.flags[0] || s.flags[1]) {
-            panic!("{alg:?} ({n}, {d}): flow flag under a leak at t {} ({:?})", s.t, s.diagnosis);
+            bad.push(format!("{alg:?} ({n}, {d}): flow flag under a leak at t {} ({:?})", s.t, s.diagnosis));
         }
     }
-    // The stuck EGR valve of the benchmark that raised `fault_egr` under CESTA_L2 on main.
-    let r = run_case(Algorithm::CESTA_L2, 1000.0, 210.0, Class::EGR_STUCK, 1.0, 10.0, 4300).unwrap();
-    assert!(!r.wrong, "wrong-class flag: {r:?}");
+    // The benchmark's stuck EGR valve (same noise seed) that raised `fault_egr` under CESTA_L2.
+    let r = run_case(Algorithm::CESTA_L2, 1000.0, 210.0, Class::EGR_STUCK, 1.0, 10.0, 1941).unwrap();
+    if r.wrong {
+        bad.push(format!("wrong-class flag: {r:?}"));
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
 }
 
 /// Without sensor noise the best model's fit error is below σ, and the likelihood ratio of the
