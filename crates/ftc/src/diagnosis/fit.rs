@@ -112,27 +112,19 @@ impl PathTest {
         c
     }
 
-    /// Whether model `i` fits the data better than every other consistent model (`c`, from
-    /// [`PathTest::consistent`]) by at least the likelihood ratio `lr` (the measure of
-    /// [`PathTest::decide`]); true once the others are rejected, false with less than `fit_min`
-    /// of data. The flags of the controller raise a flow-gain flag while the path is UNKNOWN only
-    /// when the data favour the flow-gain model (docs/diagnosis.md#outputs-and-flags).
-    pub(crate) fn favoured(
-        &self,
-        t: &Tuning,
-        s: &[f64; 3],
-        c: &[bool; 3],
-        m: usize,
-        i: usize,
-        lr: f64,
-        h: f64,
-    ) -> bool {
+    /// Whether the flow-gain model (model 0) fits the data better than every other consistent
+    /// model (`c`, from [`PathTest::consistent`]) by at least the likelihood ratio `flag_lr`
+    /// (the measure of [`PathTest::decide`]); true once the others are rejected, false with
+    /// less than `fit_min` of data. The controller raises a flow-gain flag while the path is
+    /// UNKNOWN only then (docs/diagnosis.md#outputs-and-flags).
+    pub(crate) fn flow_favoured(&self, t: &Tuning, s: &[f64; 3], c: &[bool; 3], m: usize, h: f64) -> bool {
+        let i = 0;
         if f64::from(self.n) * h < t.fit_min || !c[i] {
             return false;
         }
         let sb = s[..m].iter().copied().fold(f64::INFINITY, f64::min);
         let n_ind = f64::from(self.n) * h / (2.0 * t.tau) / lr_noise(t, sb);
-        (0..m).filter(|j| *j != i && c[*j]).all(|j| (s[j] - s[i]) * n_ind >= lr)
+        (0..m).filter(|j| *j != i && c[*j]).all(|j| (s[j] - s[i]) * n_ind >= t.flag_lr)
     }
 
     /// The model that is accepted (score ≤ [`PathTest::accept_limit`]) and better than every
@@ -183,6 +175,37 @@ mod tests {
         let p = PathTest::default();
         let ex = [false, true, false];
         assert_eq!(p.consistent(&t, sigma, &p.scores(sigma, 2, ex), 2, ex, h), [true, false, false], "excluded");
+    }
+
+    /// The flow-gain model is favoured under a flow-gain fault with excitation and not under a
+    /// leak (the leak model fits better), nor with too little data; the likelihood ratio's noise
+    /// level is the best model's score between `fit_lr_floor`² and 1.
+    #[test]
+    fn flow_favoured_follows_the_better_fit() {
+        let t = Tuning::default();
+        let (h, sigma) = (0.01, 0.0008);
+        let run = |secs: f64, leak: bool| {
+            let mut p = PathTest { chosen: -1, ..PathTest::default() };
+            for k in 0..(secs / h).round() as usize {
+                let phi = if (k / 50) % 2 == 1 { 0.12 } else { 0.10 };
+                let y = if leak { 0.011 } else { 0.1 * phi } + if k % 2 == 0 { 3e-4 } else { -3e-4 };
+                p.n += 1;
+                p.fits[0].add(y, phi);
+                p.fits[1].add(y, 1.0);
+                p.fits[2].add(y + 0.004, 1.0);
+            }
+            let s = p.scores(sigma, 3, [false; 3]);
+            let c = p.consistent(&t, sigma, &s, 3, [false; 3], h);
+            p.flow_favoured(&t, &s, &c, 3, h)
+        };
+        assert!(!run(0.3, false), "too little data");
+        assert!(run(2.0, false), "flow-gain data");
+        assert!(!run(2.0, true), "leak data");
+        assert_eq!(lr_noise(&t, 0.5), 0.5);
+        assert!((lr_noise(&t, 0.001) - 0.09).abs() < 1e-12, "floor 0.3²");
+        assert_eq!(lr_noise(&t, 3.0), 1.0);
+        assert_eq!(lr_noise(&t, f64::INFINITY), 1.0);
+        assert_eq!(lr_noise(&Tuning { fit_lr_floor: 1.0, ..t }, 0.1), 1.0, "off");
     }
 
     /// A large flow-gain fault whose residual carries a 3.5 % relative model error (transients,

@@ -49,7 +49,7 @@ pub struct Tuning {
     pub fit_lr_floor: f64,
     /// While a path is UNKNOWN its flow-gain flag is raised only if the data favour the
     /// flow-gain model over every other consistent model by this likelihood ratio
-    /// (`fit::PathTest::favoured`; −∞: whenever it is consistent).
+    /// (`fit::PathTest::flow_favoured`; −∞: whenever it is consistent).
     pub flag_lr: f64,
     /// Least amount of data for a parametric decision [s].
     pub fit_min: f64,
@@ -121,7 +121,7 @@ pub struct DiagOut {
     /// (`fit::PathTest::consistent`; all true while a path has no data).
     pub consistent: [bool; 5],
     /// Whether the data favour the EGR and the VGT flow-gain model over the path's other
-    /// consistent models (`fit::PathTest::favoured` with `flag_lr`).
+    /// consistent models (`fit::PathTest::flow_favoured` with `flag_lr`).
     #[serde(default)]
     pub flow_favoured: [bool; 2],
 }
@@ -449,10 +449,8 @@ impl Diagnoser {
         let c0 = self.paths[0].consistent(t, t.fit_sigma[0], &sc0, 3, ex0, h);
         let c1 = self.paths[1].consistent(t, t.fit_sigma[1], &sc1, 2, [false; 3], h);
         o.consistent = [c0[0], c0[1], c0[2], c1[0], c1[1]];
-        o.flow_favoured = [
-            self.paths[0].favoured(t, &sc0, &c0, 3, 0, t.flag_lr, h),
-            self.paths[1].favoured(t, &sc1, &c1, 2, 0, t.flag_lr, h),
-        ];
+        o.flow_favoured =
+            [self.paths[0].flow_favoured(t, &sc0, &c0, 3, h), self.paths[1].flow_favoured(t, &sc1, &c1, 2, h)];
         match self.path[0] {
             Class::EGR_FLOW => o.delta_egr = self.paths[0].fits[0].theta(),
             Class::EGR_LEAK => o.leak = self.paths[0].fits[1].theta(),
