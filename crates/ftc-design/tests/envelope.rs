@@ -118,12 +118,13 @@ fn converges_from_far_plant_starts() {
 /// Limits of [`converges_from_far_plant_starts`] [s]. Before the boost floor and the turbo-speed
 /// correction (docs/controller.md#boost-floor) the worst cases on the envelope example's grid
 /// were 4.87 s bumpless and 4.66 s from the default start (CESTA_L2 at 1000 rpm / 50 mg from
-/// (0, 100) %); now 4.51 s and 4.40 s (ISM_ADAPTIVE at 1000 rpm / 90 mg from (0, 100) %, the
-/// turbocharger's spin-up at low exhaust energy). The issue's 3 s bumpless are not reached; at
-/// that point no open-loop sequence that `examples/min_time.rs` searches converges within 3 s
-/// either (3.10 s, docs/controller.md#convergence-bound).
-const BUMPLESS_LIMIT: f64 = 4.5;
-const DEFAULT_LIMIT: f64 = 4.5;
+/// (0, 100) %); with the start-up air priority of session 6 3.96 s and 3.91 s (ISM_ADAPTIVE at
+/// 1000 rpm / 90 mg), and on this test's points VGSTA at 1000 rpm / 50 mg from (0, 100) % took
+/// 3.66 s bumpless; with its bumpless release (docs/controller.md#air-priority) the worst here is
+/// 3.48 s (VGSTA at 1000 rpm / 210 mg). The issue's 3 s are not reached everywhere; the
+/// open-loop bound of `examples/min_time.rs` is 1.2–2.74 s (docs/controller.md#convergence-bound).
+const BUMPLESS_LIMIT: f64 = 3.6;
+const DEFAULT_LIMIT: f64 = 3.6;
 
 /// 300 s of the seeded fast cycle with the smoke limit: λ_O ≥ 1.2 at all times, no false alarm
 /// with and without sensor noise. Without the limit the same cycle goes below 1.0 (the test can
@@ -297,5 +298,53 @@ fn no_false_alarm_from_a_default_start_away_from_the_plant() {
                 assert_eq!(flagged_time(&tr, 0.01), [0.0; 3], "{alg:?} at {op:?} from {start:?}: false alarm");
             }
         }
+    }
+}
+
+/// The worst settled response of `alg` at constant operating points with the issue's sensor
+/// noise: (u_egr p2p after removing a straight line over the last 8 s [%], true
+/// |x_egr − x_egr^d| and |λ_O − λ_O^d| over that window, convergence time [s]), with the
+/// law-path observer (`obs_sigma` at the noise's σ) or without (`obs_sigma` = 0).
+fn noisy_worst(alg: Algorithm, op: (f64, f64), start: Option<(f64, f64)>, observer: bool, seed: u64) -> [f64; 4] {
+    let obs_sigma = if observer { Noise::realistic(0).sigma } else { [0.0; 3] };
+    let p = Params { algorithm: alg, obs_sigma, ..Params::default() };
+    let cfg = RunConfig {
+        drive: Drive::Constant(op.0, op.1),
+        plant_start: start,
+        noise: Some(Noise::realistic(seed)),
+        ..RunConfig::thesis(20.0)
+    };
+    let tr = run_cfg(&p, &cfg).unwrap();
+    let late = tr.iter().filter(|s| s.t >= 12.0 - 1e-9);
+    let (x, l) = late
+        .fold((0.0f64, 0.0f64), |(x, l), s| (x.max((s.x_egr - s.x_ref).abs()), l.max((s.lambda - s.lambda_ref).abs())));
+    [settled_p2p(&tr, 12.0, |s| s.u_egr), x, l, convergence_time(&tr, 0.01, 0.05)]
+}
+
+/// Issue 9 with the issue's sensor noise and the law-path observer
+/// (docs/controller.md#law-path-observer): at the envelope's corners and centre, from the
+/// set-point positions and from a far start, the settled u_egr moves by at most 6 %
+/// peak-to-peak, the true x_egr stays within 0.01 and λ_O within 0.05 of their set-points over
+/// the last 8 s, and the run converges within 5 s. Without the observer (the noise straight in
+/// the law) the same runs at 1000 rpm / 50 mg move u_egr by 15–18 % and x_egr by 0.02–0.026 and
+/// converge only after 19 s (checked in the last part, so the test can fail).
+#[test]
+fn noise_is_kept_out_of_the_commands_by_the_law_path_observer() {
+    let mut seed = 900;
+    for alg in ALGS {
+        for op in OPS {
+            for start in [None, Some(STARTS[2])] {
+                seed += 1;
+                let [pp, x, l, c] = noisy_worst(alg, op, start, true, seed);
+                let what = format!("{alg:?} at {op:?} from {start:?}");
+                assert!(pp <= 6.0, "{what}: u_egr p2p {pp:.2} %");
+                assert!(x <= 0.01 && l <= 0.05, "{what}: x_egr deviation {x:.4}, λ_O {l:.3}");
+                assert!(c <= 5.0, "{what}: converged after {c:.2} s");
+            }
+        }
+    }
+    for alg in ALGS {
+        let [pp, x, _, _] = noisy_worst(alg, (1000.0, 50.0), None, false, 7);
+        assert!(pp > 6.0 && x > 0.01, "{alg:?} without the observer: p2p {pp:.2} %, x_egr deviation {x:.4}");
     }
 }
