@@ -210,6 +210,10 @@ impl Reduced {
     }
 }
 
+/// Range of the engine speed the controller's model accepts [rpm]
+/// (docs/controller.md#measurement-clamps).
+pub const N_E_RANGE: (f64, f64) = (500.0, 2000.0);
+
 /// Lower clamps of the measured p_im and p_em relative to p_amb
 /// (docs/controller.md#measurement-clamps).
 pub const P_IM_MIN_REL: f64 = 1.005;

@@ -115,6 +115,10 @@ impl Controller {
     /// the W_c row of docs/controller.md#output-dynamics with the set-point derivative `f.dy`
     /// added back): the prediction of the law-path observer over the next sample.
     pub(super) fn predict(&mut self, op: &Operating, f: &Prefilter, red: &Reduced, a: &Allocation) {
+        if self.p.obs_sigma.iter().all(|s| *s <= 0.0) {
+            // Observer off: the estimate is the measurement, no prediction is used.
+            return;
+        }
         let d = if self.p.algorithm.adaptive() { self.delta } else { [0.0; 2] };
         let leak_c = if self.leak.flag { self.leak.leak_comp } else { 0.0 };
         let u = [(1.0 + d[0]) * a.w_nom[0] + leak_c, (1.0 + d[1]) * a.w_nom[1]];

@@ -5,12 +5,12 @@
 use airpath::Params as PlantParams;
 
 use super::{Controller, Measurements};
-use crate::model::{Operating, P_EM_MIN_REL, P_IM_MIN_REL};
+use crate::model::{N_E_RANGE, Operating, P_EM_MIN_REL, P_IM_MIN_REL};
 
 /// Measured signals after the safety clamps of docs/controller.md#measurement-clamps.
 pub(super) fn sanitise(pp: &PlantParams, y: &Measurements) -> Operating {
     Operating {
-        n_e: y.n_e.clamp(500.0, 2000.0),
+        n_e: y.n_e.clamp(N_E_RANGE.0, N_E_RANGE.1),
         u_delta: y.u_delta.clamp(1.0, 250.0),
         p_im: y.p_im.max(P_IM_MIN_REL * pp.p_amb),
         p_em: y.p_em.max(P_EM_MIN_REL * pp.p_amb),

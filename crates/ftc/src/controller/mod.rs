@@ -80,7 +80,7 @@ pub struct Controller {
     adapting: bool,
     /// Intake/exhaust oxygen observer of the smoke limit.
     o2: OxygenObserver,
-    /// The law's estimate of the noisy measurements (docs/controller.md#law-path-noise-filter).
+    /// The law's estimate of the noisy measurements (docs/controller.md#law-path-observer).
     est: estimate::LawEstimate,
     out: Output,
 }

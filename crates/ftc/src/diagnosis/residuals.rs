@@ -10,7 +10,9 @@
 use airpath::Params;
 use serde::{Deserialize, Serialize};
 
-use crate::model::{ModelConsts, Operating, P_EM_MIN_REL, P_IM_MIN_REL, compressor_flow, eta_c, eta_tm, w_ei, w_f};
+use crate::model::{
+    ModelConsts, N_E_RANGE, Operating, P_EM_MIN_REL, P_IM_MIN_REL, compressor_flow, eta_c, eta_tm, w_ei, w_f,
+};
 
 /// Number of residuals.
 pub const N_RES: usize = 5;
@@ -314,7 +316,7 @@ impl Residuals {
             return Err("a diagnosis residual is not finite".to_string());
         }
         // n_e as the operating point clamps it (controller/measure.rs).
-        if self.primed && !(p.k2 > 0.0 && p.psi_t > 0.0 && (500.0..=2000.0).contains(&p.n_e)) {
+        if self.primed && !(p.k2 > 0.0 && p.psi_t > 0.0 && (N_E_RANGE.0..=N_E_RANGE.1).contains(&p.n_e)) {
             return Err("the diagnosis residual generator holds a non-physical sample".to_string());
         }
         Ok(())
