@@ -12,7 +12,11 @@
 //! position and slew-rate limits and never applies it to a held (stuck) actuator.
 //!
 //! Defaults, by measurement (docs/diagnosis.md#active-test): both paths, 3 % for 1 s each way,
-//! only while UNKNOWN, at most two doublets per episode. Sizing the amplitude by information
+//! only while UNKNOWN, at most two doublets per episode; on the EGR path the doublet is widened
+//! (up to 8 %, shifted into the range) where the valve's area function is flat, so that f_egr
+//! changes by at least 4 % between its halves (`area_change`: a valve stuck far from the 80 %
+//! limit, whose command sits at the limit, is told from a flow-gain fault). Sizing the amplitude
+//! by information
 //! (`info` > 0, `sized_amplitude`: the smallest amplitude in [`amp`, `amp_max`] that moves the
 //! path residual by `info`·σ, shifted into the command range at a limit) isolated more runs
 //! and the leak faster in the benchmark but worsened the thesis closed loop (CESTA_L2 under F1),
@@ -29,15 +33,20 @@ fn shift(a: f64, pos: f64, range: [f64; 2]) -> f64 {
     if c.is_finite() { c.clamp(-a, a) } else { 0.0 }
 }
 
-/// The smallest doublet amplitude [%] in [`amp`, `amp_max`] (steps of 0.25 %) that changes the
-/// residual `r` of path `k` (0 EGR, 1 VGT) by `info` × `sigma` between its halves' mean, at the
-/// acting position `pos`; `amp_max` if none does. A flow-gain fault gives r = Δ·W_nom with
-/// W_nom = f(u)·g (E5: f = f_egr of E2; V7: f = f_vgt of V6), so the doublet, shifted into the
-/// range, changes it by r·(f(u + A + c) − f(u − A + c))/(2 f(u)); a leak's residual is told
-/// from the flow-gain model by the same change of W_nom (docs/diagnosis.md#isolability). NaN
-/// without sizing (`info` ≤ 0) or with a non-finite input.
+/// The smallest doublet amplitude [%] in [`amp`, `amp_max`] (steps of 0.25 %) whose halves'
+/// mean area differs, at the acting position `pos` of path `k` (0 EGR, 1 VGT), (i) by at least
+/// `area_change` relative to f(pos) (E2 for the EGR valve, V6 for the VGT): a doublet at a flat
+/// part of the area function (the EGR valve at its vertex, 80 %) is widened until the nominal
+/// flow really changes; and (ii) with `info` > 0, so that it changes the residual `r` by `info`
+/// × `sigma`. A flow-gain fault gives r = Δ·W_nom with W_nom = f(u)·g (E5; V7), so the doublet,
+/// shifted into the range, changes it by r·(f(u + A + c) − f(u − A + c))/(2 f(u)); a leak's and
+/// a stuck valve's residual are told from the flow-gain model by the same change of W_nom
+/// (docs/diagnosis.md#isolability). `amp_max` if none does; NaN without sizing (`info` ≤ 0 and
+/// `area_change` ≤ 0) or with a non-finite input.
 pub fn sized_amplitude(plant: &airpath::Params, t: &ProbeTuning, k: usize, pos: f64, r: f64, sigma: f64) -> f64 {
-    if t.info <= 0.0 || !(pos.is_finite() && r.is_finite() && sigma.is_finite()) {
+    let by_info = t.info > 0.0;
+    let by_area = t.area_change[k] > 0.0;
+    if !(by_info || by_area) || !pos.is_finite() || (by_info && !(r.is_finite() && sigma.is_finite())) {
         return f64::NAN;
     }
     let f = |u: f64| if k == 0 { super::residuals::f_egr(plant, u) } else { super::residuals::f_vgt(plant, u) };
@@ -47,8 +56,10 @@ pub fn sized_amplitude(plant: &airpath::Params, t: &ProbeTuning, k: usize, pos: 
     for i in 0..=steps {
         let a = (lo + 0.25 * f64::from(i)).min(hi);
         let c = shift(a, pos, t.range[k]);
-        let change = r.abs() * (f(pos + a + c) - f(pos - a + c)).abs() / (2.0 * f0);
-        if change >= t.info * sigma {
+        let rel = (f(pos + a + c) - f(pos - a + c)).abs() / f0;
+        let info_ok = !by_info || r.abs() * rel / 2.0 >= t.info * sigma;
+        let area_ok = !by_area || rel >= t.area_change[k];
+        if info_ok && area_ok {
             return a;
         }
     }
@@ -74,6 +85,10 @@ pub struct ProbeTuning {
     /// of each doublet so that it changes the path residual by `info` × σ of the fit
     /// (docs/diagnosis.md#active-test), within [`amp`, `amp_max`].
     pub info: f64,
+    /// Sizing by the valve's area function (0: off): the least relative change of f (E2, V6)
+    /// between the doublet's halves, per path; a doublet sized this way is shifted into the
+    /// range at a limit.
+    pub area_change: [f64; 2],
     /// The first doublet of an episode that is sized (1: every one; 2: the first is `amp`).
     pub sized_from: u32,
     /// Largest amplitude of a sized doublet [%].
@@ -86,7 +101,8 @@ pub struct ProbeTuning {
 impl ProbeTuning {
     /// The defaults (measured: docs/diagnosis.md#active-test): EGR and VGT 3 %, 1 s halves,
     /// 1 s pause, no test of a resting actuator, no sizing by information (its bounds 3–8 %
-    /// and 2σ are the measured variant); `range` is replaced by the controller's command limits
+    /// and 2σ are the measured variant), the EGR doublet widened to a 4 % change of f_egr
+    /// (within 3–8 %); `range` is replaced by the controller's command limits
     /// (`Params::diag_tuning`).
     pub const DEFAULT: ProbeTuning = ProbeTuning {
         amp: [3.0, 3.0],
@@ -95,6 +111,7 @@ impl ProbeTuning {
         still: [f64::INFINITY; 2],
         max_tests: 2,
         info: 0.0,
+        area_change: [0.04, 0.0],
         sized_from: 1,
         amp_max: [8.0, 8.0],
         range: [[0.0, 100.0]; 2],
@@ -103,7 +120,13 @@ impl ProbeTuning {
     /// The largest offset a doublet can ask for on path `k` [%] (2 × the largest amplitude:
     /// a doublet shifted into the range at a limit).
     pub fn max_offset(&self, k: usize) -> f64 {
-        if self.info > 0.0 { 2.0 * self.amp[k].max(self.amp_max[k]) } else { self.amp[k] }
+        if self.sized(k) { 2.0 * self.amp[k].max(self.amp_max[k]) } else { self.amp[k] }
+    }
+
+    /// Whether the doublets of path `k` are sized (by information or by the area change) and
+    /// shifted into the range.
+    pub fn sized(&self, k: usize) -> bool {
+        self.info > 0.0 || self.area_change[k] > 0.0
     }
 }
 
@@ -221,11 +244,11 @@ impl Probe {
             if self.phase[k] < 0.0 && self.tests[k] < t.max_tests && (unknown[k] || self.still[k] >= t.still[k]) {
                 self.phase[k] = 0.0;
                 self.tests[k] += 1;
-                let w = if t.info > 0.0 && self.tests[k] >= t.sized_from { want(k) } else { f64::NAN };
+                let w = if t.sized(k) && self.tests[k] >= t.sized_from { want(k) } else { f64::NAN };
                 let a = if !w.is_nan() { w.clamp(t.amp[k], t.amp_max[k].max(t.amp[k])) } else { t.amp[k] };
                 // Shifted into the range: at a limit the test moves into the range only.
                 self.amp[k] = a;
-                self.shift[k] = if t.info > 0.0 { shift(a, pos[k], t.range[k]) } else { 0.0 };
+                self.shift[k] = if t.sized(k) { shift(a, pos[k], t.range[k]) } else { 0.0 };
             }
             if self.phase[k] >= 0.0 {
                 let ph = self.phase[k];
@@ -316,14 +339,47 @@ mod tests {
         assert_eq!(q.applied(), [0.0, 100.0]);
     }
 
+    /// Sizing by the area function: at the EGR valve's vertex (the 80 % limit, where f_egr is
+    /// flat) the doublet grows until f changes by `area_change` and is shifted into the range
+    /// (0, then −2A); on the slope of f the fixed amplitude already does (3 %).
+    #[test]
+    fn doublet_widened_where_the_area_function_is_flat() {
+        let plant = airpath::Params::default();
+        let t = ProbeTuning { area_change: [0.04, 0.0], range: [[0.0, 80.0], [20.0, 100.0]], ..ProbeTuning::DEFAULT };
+        let f = |u: f64| crate::diagnosis::residuals::f_egr(&plant, u);
+        assert_eq!(sized_amplitude(&plant, &t, 0, 30.0, f64::NAN, f64::NAN), 3.0);
+        let a = sized_amplitude(&plant, &t, 0, 80.0, f64::NAN, f64::NAN);
+        assert!(a > 3.0 && a <= 8.0, "{a}");
+        assert!((f(80.0) - f(80.0 - 2.0 * a)) / f(80.0) >= 0.04, "{a}");
+        assert!((f(80.0) - f(80.0 - 2.0 * (a - 0.25))) / f(80.0) < 0.04, "{a}");
+        // Not sized on the VGT path (area_change 0 there) and not without a position.
+        assert!(sized_amplitude(&plant, &t, 1, 50.0, 0.01, 0.001).is_nan());
+        assert!(sized_amplitude(&plant, &t, 0, f64::NAN, 0.01, 0.001).is_nan());
+        // The doublet at the limit: 0 (the +A half shifted to the limit), then −2A; never above.
+        let mut p = Probe::new([80.0, 40.0]);
+        let mut offs = vec![];
+        for _ in 0..300 {
+            p.update(&t, [80.0, 40.0], [true, false], [true, false], |_| a, 0.01);
+            p.check(&t).unwrap();
+            offs.push(p.offset()[0]);
+        }
+        assert!(offs.iter().all(|o| (-2.0 * a - 1e-12..=1e-12).contains(o)), "{offs:?}");
+        assert_eq!(offs[150], -2.0 * a);
+    }
+
     /// Sizing by information: a small residual asks for a larger doublet than a large one,
     /// within [amp, amp_max]; the chosen amplitude meets the target where it can; off without
     /// `info`; a doublet at a range limit is shifted into the range (+2A, then 0).
     #[test]
     fn doublet_sized_by_information_and_shifted_into_the_range() {
         let plant = airpath::Params::default();
-        let t =
-            ProbeTuning { info: 2.0, amp_max: [8.0, 8.0], range: [[0.0, 80.0], [20.0, 100.0]], ..ProbeTuning::DEFAULT };
+        let t = ProbeTuning {
+            info: 2.0,
+            area_change: [0.0; 2],
+            amp_max: [8.0, 8.0],
+            range: [[0.0, 80.0], [20.0, 100.0]],
+            ..ProbeTuning::DEFAULT
+        };
         let sigma = 0.0008;
         let small = sized_amplitude(&plant, &t, 0, 30.0, 0.004, sigma);
         let large = sized_amplitude(&plant, &t, 0, 30.0, 0.04, sigma);
