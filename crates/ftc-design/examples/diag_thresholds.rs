@@ -6,7 +6,8 @@
 //! With `--sweep` it also prints, per residual, the largest fault-free CUSUM statistic for drifts
 //! ν below the default (the scales of `SCALES`), for choosing ν and H by the rule of the docs.
 //!
-//! `cargo run --release -p ftc-design --example diag_thresholds [-- --quick] [--sweep]`
+//! `cargo run --release -p ftc-design --example diag_thresholds [-- --quick] [--sweep] [--set key=json]`
+//! (`--set`: the parameter overrides of `ftc_design::cli::with_overrides`).
 
 use ftc::diagnosis::Class;
 use ftc::diagnosis::cusum::Cusum;
@@ -40,7 +41,8 @@ fn main() -> Result<(), String> {
         cases.push((format!("fast {seed}"), RunConfig { drive, ..RunConfig::thesis(60.0) }));
     }
     cases.push(("thesis".to_string(), RunConfig::thesis(180.0)));
-    let p0 = Params::default();
+    let args: Vec<String> = std::env::args().collect();
+    let p0 = ftc_design::cli::with_overrides(Params::default(), &args)?;
     let tune = p0.diag_tuning();
     let mut max_r = [0.0f64; N_RES];
     let mut max_g = [0.0f64; N_RES];
