@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{95ed966b-45aa-1cf2-4546-24b8052e3ae5}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{89e87e18-4984-6399-f325-9b681236a141}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -468,8 +468,8 @@
     <ScalarVariable name="diag_drift[4]" valueReference="374" description="Diagnosis CUSUM drift of r_egr (largest fault-free residual level)" causality="parameter" variability="fixed">
       <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.002"/>
     </ScalarVariable>
-    <ScalarVariable name="diag_drift[5]" valueReference="375" description="Diagnosis CUSUM drift of r_vgt (largest fault-free residual level)" causality="parameter" variability="fixed">
-      <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.005"/>
+    <ScalarVariable name="diag_drift[5]" valueReference="375" description="Diagnosis CUSUM drift of r_vgt (below the largest fault-free residual, docs/diagnosis.md#thresholds)" causality="parameter" variability="fixed">
+      <Real unit="kg/s" displayUnit="g/s" min="1e-6" max="1" start="0.003"/>
     </ScalarVariable>
     <ScalarVariable name="diag_alarm[1]" valueReference="376" description="Diagnosis CUSUM threshold of r_comp [kg/s s]" causality="parameter" variability="fixed">
       <Real min="1e-6" max="1" start="0.001"/>

@@ -265,7 +265,7 @@ fmi2::parameters! {
             real 372 "diag_drift[2]" [diag_drift[1]] (Some("kg/s"), range::DIAG_DRIFT) " r_turbo (largest fault-free residual level)",
             real 373 "diag_drift[3]" [diag_drift[2]] (Some("kg/s"), range::DIAG_DRIFT) " r_turbo_map (largest fault-free residual level)",
             real 374 "diag_drift[4]" [diag_drift[3]] (Some("kg/s"), range::DIAG_DRIFT) " r_egr (largest fault-free residual level)",
-            real 375 "diag_drift[5]" [diag_drift[4]] (Some("kg/s"), range::DIAG_DRIFT) " r_vgt (largest fault-free residual level)";
+            real 375 "diag_drift[5]" [diag_drift[4]] (Some("kg/s"), range::DIAG_DRIFT) " r_vgt (below the largest fault-free residual, docs/diagnosis.md#thresholds)";
         diag_alarm: [f64; 5] = crate::diagnosis::Tuning::DEFAULT.alarm, "Diagnosis CUSUM threshold of" =>
             real 376 "diag_alarm[1]" [diag_alarm[0]] (None, range::DIAG_DRIFT) " r_comp [kg/s s]",
             real 377 "diag_alarm[2]" [diag_alarm[1]] (None, range::DIAG_DRIFT) " r_turbo [kg/s s]",

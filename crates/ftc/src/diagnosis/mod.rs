@@ -71,7 +71,7 @@ impl Tuning {
     /// The defaults (see `docs/diagnosis.md#thresholds`).
     pub const DEFAULT: Tuning = Tuning {
         tau: 0.2,
-        drift: [0.002, 0.004, 0.004, 0.002, 0.005],
+        drift: [0.002, 0.004, 0.004, 0.002, 0.003],
         alarm: [0.001, 0.002, 0.002, 0.001, 0.0025],
         fit_sigma: [0.0008, 0.0015],
         fit_accept: 3.0,
