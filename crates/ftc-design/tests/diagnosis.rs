@@ -13,7 +13,8 @@ const ALGS: [Algorithm; 3] = [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE, Algo
 /// Measured share of correct diagnoses on the random slice of `isolation_off_the_grid`: 0.896
 /// before the boost floor and turbo-speed correction of the control law (docs/controller.md),
 /// 0.875 (42 of 48) after it, 0.896 (43 of 48) with the r_egr threshold 0.001 and the relative
-/// model error in the acceptance (docs/diagnosis.md#thresholds, #isolation-logic).
+/// model error in the acceptance (docs/diagnosis.md#thresholds, #isolation-logic), 0.979 (47 of
+/// 48) with the widened EGR doublet and the r_vgt drift 0.003 (#active-test, #thresholds).
 const CORRECT_OFF_GRID: f64 = 0.89;
 /// Wrong-class share allowed on the 48 runs of `isolation_off_the_grid`: one run (2.1 %); the
 /// issue's 2 % is a benchmark-wide rate (1.3 % over its 2240 faulty runs, docs/diagnosis.md#benchmark).
@@ -52,7 +53,8 @@ fn isolation_estimates_and_tracking_on_a_seeded_subset() {
     eprintln!("correct {:.3}, wrong-class {:.3} of {n} runs", correct, wrong);
     // Issue target 95 %; measured on this subset 0.958 (92 of 96) before the control law's boost
     // floor and turbo-speed correction, 0.948 (91 of 96) after it (the whole benchmark's grid
-    // rate rose 92.4 → 92.8 %, docs/diagnosis.md#benchmark); the misses: EGR +15 % at
+    // rate rose 92.4 → 92.8 %, docs/diagnosis.md#benchmark), 0.958 (92 of 96) with the r_vgt
+    // drift 0.003 (docs/diagnosis.md#thresholds); the misses: EGR +15 % at
     // 1000 rpm, where the fault is about twice its threshold and the u_δ step hardly changes the
     // valve flow, stays UNKNOWN, honestly; a VGT stuck without enough command move stays
     // undetected). This guards the measured level, docs/diagnosis.md#benchmark.
