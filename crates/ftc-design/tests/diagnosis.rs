@@ -278,3 +278,31 @@ fn a_positive_egr_flow_fault_at_a_constant_point_is_flagged_within_3_s_by_sta() 
         assert!(tr.iter().all(|s| !s.flags[2]), "{alg:?} F1: leak flag");
     }
 }
+
+/// Regression (issue 10): a positive EGR flow-gain fault and a leak are told apart only by a
+/// change of the nominal valve flow (docs/diagnosis.md#isolability), and the first such change
+/// is the controller's own compensating move, made while the residual still rises after the
+/// onset. The fits now run on filters started with their data (`fit::PathTest::filter`) and
+/// use that move; before, they started 2τ later on the residual's own filter output and waited
+/// for the active test or the set-point step. The benchmark's +15 % runs at 1500 rpm / 130 and
+/// 210 mg (every algorithm, both onsets, the benchmark's drive and noise): every run isolated as
+/// EGR_FLOW without a wrong-class flag (before: a run ended UNKNOWN), mean isolation time
+/// 3.30 s (measured by this test).
+#[test]
+fn a_positive_egr_flow_fault_is_isolated_with_the_compensating_move() {
+    let mut seed = 5300u64;
+    let mut t = vec![];
+    for alg in Algorithm::ALL {
+        for d in [130.0, 210.0] {
+            for t0 in [10.0, 13.3] {
+                seed += 1;
+                let r = run_case(alg, 1500.0, d, Class::EGR_FLOW, 0.15, t0, seed).unwrap();
+                assert!(r.diagnosed == Class::EGR_FLOW && !r.wrong, "{r:?}");
+                t.push(r.t_iso);
+            }
+        }
+    }
+    let mean = t.iter().sum::<f64>() / t.len() as f64;
+    println!("mean isolation {mean:.2} s: {t:.2?}");
+    assert!(mean <= 3.5, "mean isolation {mean:.2} s: {t:.2?}");
+}

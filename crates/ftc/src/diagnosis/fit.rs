@@ -55,11 +55,30 @@ pub struct PathTest {
     pub rising: f64,
     /// Index of the latched model, or −1.
     pub chosen: i8,
+    /// The fitted signals, each the per-interval equation term through the residual filter
+    /// started at 0 when the path's CUSUM left zero ([`PathTest::filter`]): EGR (r_egr,
+    /// W_egr,nom, 1, W_egr,D1, g_egr), VGT (r_vgt, W_t,nom, W_t,bal, g_vgt, unused).
+    #[serde(default)]
+    pub filt: [f64; 5],
 }
 
 impl PathTest {
     pub(crate) fn reset(&mut self) {
         *self = PathTest { chosen: self.chosen, ..PathTest::default() };
+    }
+
+    /// One interval's terms `raw` through the first-order filter of the residuals (gain `al` =
+    /// 1 − e^(−h/τ)), started at 0 with the path's data. A fault model y = θ·φ of the
+    /// per-interval terms then holds exactly for the filtered signals from the first sample on
+    /// (the filter is linear and both start together), also while the residual still rises
+    /// after the onset and while the controller's compensating move changes φ there
+    /// (docs/diagnosis.md#isolation-logic). The residual's own filter runs since the start of
+    /// the run: its output after an onset is the filtered step of θ·φ, not θ times the
+    /// filtered φ, until about 3τ later.
+    pub(crate) fn filter(&mut self, raw: [f64; 5], al: f64) {
+        for (y, x) in self.filt.iter_mut().zip(raw) {
+            *y += al * (x - *y);
+        }
     }
 
     /// Normalised mean squared errors SSR/(n σ²) of the models (∞ where a model is excluded).
@@ -113,17 +132,23 @@ impl PathTest {
     }
 
     /// Whether the flow-gain model (model 0) fits the data better than every other consistent
-    /// model (`c`, from [`PathTest::consistent`]) by at least the likelihood ratio `flag_lr`
-    /// (the measure of [`PathTest::decide`]); true once the others are rejected, false with
-    /// less than `fit_min` of data. The controller raises a flow-gain flag while the path is
-    /// UNKNOWN only then (docs/diagnosis.md#outputs-and-flags).
+    /// model (`c`, from [`PathTest::consistent`]) by at least the likelihood ratio `flag_lr`;
+    /// true once the others are rejected, false with less than `fit_min` of data. The
+    /// controller raises a flow-gain flag while the path is UNKNOWN only then
+    /// (docs/diagnosis.md#outputs-and-flags). The ratio is that of [`PathTest::decide`] with
+    /// the noise variance estimated by the best model's fit error alone (at most σ², no floor:
+    /// the F-test of an unknown variance). A flag latches nothing, so the floor that guards the
+    /// latching decision against model errors in noise-free data is not needed; without it a
+    /// clean flow-gain fault is favoured by its fit errors (fit error ratio 3 in the thesis F3),
+    /// while noise alone, with both fit errors near σ², rarely gives a ratio of `flag_lr`.
     pub(crate) fn flow_favoured(&self, t: &Tuning, s: &[f64; 3], c: &[bool; 3], m: usize, h: f64) -> bool {
         let i = 0;
         if f64::from(self.n) * h < t.fit_min || !c[i] {
             return false;
         }
         let sb = s[..m].iter().copied().fold(f64::INFINITY, f64::min);
-        let n_ind = f64::from(self.n) * h / (2.0 * t.tau) / lr_noise(t, sb);
+        let noise = if sb.is_finite() { sb.clamp(1e-9, 1.0) } else { 1.0 };
+        let n_ind = f64::from(self.n) * h / (2.0 * t.tau) / noise;
         (0..m).filter(|j| *j != i && c[*j]).all(|j| (s[j] - s[i]) * n_ind >= t.flag_lr)
     }
 

@@ -53,6 +53,8 @@ pub struct Tuning {
     pub flag_lr: f64,
     /// Least amount of data for a parametric decision [s].
     pub fit_min: f64,
+    /// Time after the path's CUSUM left zero before its data enter the fits [s].
+    pub fit_skip: f64,
     /// A structural signature must be stable this long before it is reported [s].
     pub confirm: f64,
     /// An episode ends when every CUSUM statistic has been zero this long [s].
@@ -78,8 +80,9 @@ impl Tuning {
         fit_rel: 0.02,
         fit_lr: 12.0,
         fit_lr_floor: 0.3,
-        flag_lr: 0.0,
+        flag_lr: 2.0,
         fit_min: 0.5,
+        fit_skip: 0.0,
         confirm: 0.6,
         clear: 5.0,
         probe: probe::ProbeTuning::DEFAULT,
@@ -247,7 +250,10 @@ impl Diagnoser {
         let o = &self.out;
         let fl =
             [o.sensor_bias_hat, o.delta_egr, o.delta_vgt, o.leak, o.egr_stuck_pos, o.vgt_stuck_pos, self.idle_time];
-        let fits = self.paths.iter().flat_map(|p| p.fits.iter().flat_map(|f| [f.yy, f.yp, f.pp]).chain([p.rising]));
+        let fits = self
+            .paths
+            .iter()
+            .flat_map(|p| p.fits.iter().flat_map(|f| [f.yy, f.yp, f.pp]).chain([p.rising]).chain(p.filt));
         if !fl.iter().copied().chain(fits).chain(o.r).all(f64::is_finite) {
             return Err("a diagnosis value is not finite".to_string());
         }
@@ -300,7 +306,7 @@ impl Diagnoser {
             _ => [0.0; 2],
         };
         let pt = Point::new(plant, consts, op, pos_egr, pos_vgt, mid, self.active);
-        self.res.update(plant, consts, pt, h, t.tau);
+        let iv = self.res.update(plant, consts, pt, h, t.tau);
         self.vgt.step(u_vgt_cmd, h);
         let r = self.res.r;
         let mut alarm = [false; N_RES];
@@ -322,30 +328,40 @@ impl Diagnoser {
             }
         }
 
-        // Parametric tests: data since the path residual's CUSUM left zero, skipping 2τ of
-        // filter rise.
-        let f = self.res.flows;
-        for (k, (ri, y_s, phi_nom, phi_area)) in
-            [(3usize, f[0], f[2], f[3]), (4, f[1], f[4], f[5])].into_iter().enumerate()
-        {
+        // Parametric tests: data since the path residual's CUSUM left zero, through filters
+        // started then (`fit::PathTest::filter`); a latched path's filters keep running while
+        // its CUSUM is idle (no data are added then).
+        let al = 1.0 - (-h / t.tau).exp();
+        for (k, ri) in [(0usize, 3usize), (1, 4)] {
             let pt = &mut self.paths[k];
-            if self.cusum[ri].idle() {
-                if pt.chosen < 0 {
-                    pt.reset();
-                }
+            let idle = self.cusum[ri].idle();
+            if idle && pt.chosen < 0 {
+                pt.reset();
+                continue;
+            }
+            // A held interval (clamped pressure) carries no information: no data.
+            let Some(iv) = iv else { continue };
+            let raw = if k == 0 {
+                [iv.e[3], iv.nom[0], 1.0, iv.w_egr, iv.nom[1]]
+            } else {
+                [iv.e[4], iv.nom[2], iv.w_t, iv.nom[3], 0.0]
+            };
+            pt.filter(raw, al);
+            if idle {
                 continue;
             }
             pt.rising += h;
-            if pt.rising < 2.0 * t.tau {
+            if pt.rising < t.fit_skip {
                 continue;
             }
+            let y = pt.filt;
             pt.n = pt.n.saturating_add(1);
-            pt.fits[0].add(r[ri], phi_nom);
+            pt.fits[0].add(y[0], y[1]);
             if k == 0 {
-                pt.fits[1].add(r[ri], 1.0);
-                pt.fits[2].add(y_s, phi_area);
+                pt.fits[1].add(y[0], y[2]);
+                pt.fits[2].add(y[3], y[4]);
             } else {
-                pt.fits[1].add(y_s, phi_area);
+                pt.fits[1].add(y[2], y[3]);
             }
         }
 

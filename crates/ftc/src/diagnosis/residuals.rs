@@ -263,11 +263,14 @@ impl Residuals {
     /// lags a speed step up at low load), Δp and the maps at the clamped value are wrong by an
     /// unknown amount (measured: r_egr +0.015 kg/s, r_turbo −0.015 kg/s after a 1000 → 2000
     /// rpm step at 50 mg). The filters hold their values over it.
-    pub fn update(&mut self, p: &Params, c: &ModelConsts, pt: Point, h: f64, tau: f64) {
+    ///
+    /// Returns the interval's equations (None where the filters held: the first sample or a
+    /// clamped interval), for the parametric tests' own filters (`fit::PathTest::filter`).
+    pub fn update(&mut self, p: &Params, c: &ModelConsts, pt: Point, h: f64, tau: f64) -> Option<Interval> {
         if !self.primed || pt.clamped || self.prev.clamped {
             self.prev = pt;
             self.primed = true;
-            return;
+            return None;
         }
         let iv = interval(p, c, &self.prev, &pt.held_from(p, c, &self.prev), h);
         self.prev = pt;
@@ -286,6 +289,7 @@ impl Residuals {
         }
         // The sensitivities vary slowly and only scale the bias estimates (averaged there).
         self.sens = iv.sens;
+        Some(iv)
     }
 
     /// All values finite.
