@@ -264,11 +264,13 @@ fn no_flow_flag_under_a_leak_at_a_constant_point() {
 /// flow-gain against the leak model is measured against it (`fit::lr_noise`): the thesis
 /// scenario F1 (EGR +10 % at 65 s, 1800 rpm / 140 mg until 80 s) is isolated, and flagged by the
 /// non-adaptive STA, within 3 s of the onset instead of at the next set-point step 15 s later
-/// (15.49 s on main; ISM 5.24 s).
+/// (15.49 s before the fit-error noise level; ISM 5.24 s). VGSTA: 7.00 s with the fits on the
+/// residual's own filter, 4.57 s with filters started with the data, 2.59 s with the decision at
+/// a 1 % error rate (`fit_lr` = 2 ln 100, docs/diagnosis.md#isolation-logic).
 #[test]
 fn a_positive_egr_flow_fault_at_a_constant_point_is_flagged_within_3_s_by_sta() {
     let sc = ftc_design::sim::scenarios().into_iter().find(|s| s.name == "F1").unwrap();
-    for alg in [Algorithm::STA, Algorithm::ISM] {
+    for alg in [Algorithm::STA, Algorithm::ISM, Algorithm::VGSTA] {
         let p = Params { algorithm: alg, ..Params::default() };
         let tr = ftc_design::sim::run(&p, &sc, 80.0).unwrap();
         let m = ftc_design::sim::metrics(&tr, &sc, p.sample_period);
@@ -287,7 +289,7 @@ fn a_positive_egr_flow_fault_at_a_constant_point_is_flagged_within_3_s_by_sta() 
 /// for the active test or the set-point step. The benchmark's +15 % runs at 1500 rpm / 130 and
 /// 210 mg (every algorithm, both onsets, the benchmark's drive and noise): every run isolated as
 /// EGR_FLOW without a wrong-class flag (before: a run ended UNKNOWN), mean isolation time
-/// 3.30 s (measured by this test).
+/// 3.30 s, 2.95 s with the decision at a 1 % error rate (measured by this test).
 #[test]
 fn a_positive_egr_flow_fault_is_isolated_with_the_compensating_move() {
     let mut seed = 5300u64;

@@ -42,7 +42,10 @@ pub struct Tuning {
     /// Relative model error of the path residuals (replica dead-time rounding, valve-map and
     /// transient errors grow with the fault's flow) in the acceptance test [-].
     pub fit_rel: f64,
-    /// … and every other model is worse by at least this likelihood ratio (see `decide`).
+    /// … and every other model is worse by at least this likelihood ratio (see `decide`): the
+    /// statistic is 2 ln Λ of the two Gaussian models, so a threshold 2 ln(1/α) decides at a
+    /// wrong-decision rate of about α per decision (Wald's sequential test with β ≪ 1); 9.2 is
+    /// α = 1 % (docs/diagnosis.md#isolation-logic).
     pub fit_lr: f64,
     /// The likelihood ratio's noise level is the best model's rms fit error where it is below
     /// σ, but at least this fraction of σ (1: always σ; `fit::lr_noise`).
@@ -78,7 +81,7 @@ impl Tuning {
         fit_sigma: [0.0008, 0.0015],
         fit_accept: 3.0,
         fit_rel: 0.02,
-        fit_lr: 12.0,
+        fit_lr: 9.2,
         fit_lr_floor: 0.3,
         flag_lr: 2.0,
         fit_min: 0.5,
