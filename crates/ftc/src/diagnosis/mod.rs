@@ -266,6 +266,11 @@ impl Diagnoser {
         if self.paths.iter().any(|p| !(-1..=2).contains(&p.chosen) || p.fits.iter().any(|f| f.yy < 0.0 || f.pp < 0.0)) {
             return Err("a diagnosis path test is inconsistent".to_string());
         }
+        // The fits' filtered flows [kg/s] and the filtered 1 of the leak model: physical values are
+        // far below 1e3 (a larger restored value would overflow the sums of squares).
+        if self.paths.iter().any(|p| p.filt.iter().any(|v| v.abs() > 1e3)) {
+            return Err("a diagnosis path filter is out of range".to_string());
+        }
         if self.cand & !ALL_FAULTS != 0 || o.candidates & !ALL_FAULTS != 0 {
             return Err("diagnosis candidate set has unknown classes".to_string());
         }

@@ -187,6 +187,9 @@ fn restored_classes_must_fit_their_slots() {
     let mut bad = d.clone();
     bad.out.class = Class::SENSOR_W_C;
     assert!(bad.check(&pp, h, &tune).is_err());
+    let mut bad = d.clone();
+    bad.paths[0].filt[1] = 1e200;
+    assert!(bad.check(&pp, h, &tune).is_err(), "a restored fit filter far outside the physical range");
     let mut ok = d.clone();
     ok.path[1] = Class::VGT_STUCK;
     ok.out.path = ok.path;
