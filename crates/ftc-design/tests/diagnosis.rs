@@ -266,11 +266,13 @@ fn no_flow_flag_under_a_leak_at_a_constant_point() {
 /// flow-gain against the leak model is measured against it (`fit::lr_noise`): the thesis
 /// scenario F1 (EGR +10 % at 65 s, 1800 rpm / 140 mg until 80 s) is isolated, and flagged by the
 /// non-adaptive STA, within 3 s of the onset instead of at the next set-point step 15 s later
-/// (15.49 s on main; ISM 5.24 s).
+/// (15.49 s before the fit-error noise level; ISM 5.24 s). VGSTA: 7.00 s with the fits on the
+/// residual's own filter, 4.57 s with filters started with the data, 2.59 s with the decision at
+/// a 1 % error rate (`fit_lr` = 2 ln 100, docs/diagnosis.md#isolation-logic).
 #[test]
 fn a_positive_egr_flow_fault_at_a_constant_point_is_flagged_within_3_s_by_sta() {
     let sc = ftc_design::sim::scenarios().into_iter().find(|s| s.name == "F1").unwrap();
-    for alg in [Algorithm::STA, Algorithm::ISM] {
+    for alg in [Algorithm::STA, Algorithm::ISM, Algorithm::VGSTA] {
         let p = Params { algorithm: alg, ..Params::default() };
         let tr = ftc_design::sim::run(&p, &sc, 80.0).unwrap();
         let m = ftc_design::sim::metrics(&tr, &sc, p.sample_period);
@@ -279,4 +281,32 @@ fn a_positive_egr_flow_fault_at_a_constant_point_is_flagged_within_3_s_by_sta() 
         assert!(iso.is_some_and(|t| t <= 3.0), "{alg:?} F1: isolation {iso:?}");
         assert!(tr.iter().all(|s| !s.flags[2]), "{alg:?} F1: leak flag");
     }
+}
+
+/// Regression (issue 10): a positive EGR flow-gain fault and a leak are told apart only by a
+/// change of the nominal valve flow (docs/diagnosis.md#isolability), and the first such change
+/// is the controller's own compensating move, made while the residual still rises after the
+/// onset. The fits now run on filters started with their data (`fit::PathTest::filter`) and
+/// use that move; before, they started 2τ later on the residual's own filter output and waited
+/// for the active test or the set-point step. The benchmark's +15 % runs at 1500 rpm / 130 and
+/// 210 mg (every algorithm, both onsets, the benchmark's drive and noise): every run isolated as
+/// EGR_FLOW without a wrong-class flag (before: a run ended UNKNOWN), mean isolation time
+/// 3.30 s, 2.95 s with the decision at a 1 % error rate (measured by this test).
+#[test]
+fn a_positive_egr_flow_fault_is_isolated_with_the_compensating_move() {
+    let mut seed = 5300u64;
+    let mut t = vec![];
+    for alg in Algorithm::ALL {
+        for d in [130.0, 210.0] {
+            for t0 in [10.0, 13.3] {
+                seed += 1;
+                let r = run_case(alg, 1500.0, d, Class::EGR_FLOW, 0.15, t0, seed).unwrap();
+                assert!(r.diagnosed == Class::EGR_FLOW && !r.wrong, "{r:?}");
+                t.push(r.t_iso);
+            }
+        }
+    }
+    let mean = t.iter().sum::<f64>() / t.len() as f64;
+    println!("mean isolation {mean:.2} s: {t:.2?}");
+    assert!(mean <= 3.5, "mean isolation {mean:.2} s: {t:.2?}");
 }
