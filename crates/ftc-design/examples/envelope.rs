@@ -22,6 +22,8 @@
 //! |x_egr − x_egr^d| and |λ_O − λ_O^d| over that window, and the convergence time.
 //!
 //! `cargo run --release -p ftc-design --example envelope [-- --alg CESTA_L2,PI --quick --detail]`
+//! (`--conv-only`: the convergence and fault-free p2p columns only, without the fault runs and
+//! the fast cycle; `--list`: every case's convergence time on stderr).
 
 use airpath::Faults;
 use ftc::params::{Algorithm, Params};
@@ -46,6 +48,10 @@ fn main() {
     let get = |k: &str| option(&args, k);
     let quick = args.iter().any(|a| a == "--quick");
     let detail = args.iter().any(|a| a == "--detail");
+    // --conv-only: the convergence columns only (no fault runs, no fast cycle).
+    let conv_only = args.iter().any(|a| a == "--conv-only");
+    // --list: every case's convergence time on stderr (for before/after comparisons).
+    let list = args.iter().any(|a| a == "--list");
     let algs: Vec<Algorithm> = match get("--alg") {
         Some(a) => Algorithm::ALL.iter().copied().filter(|x| a.split(',').any(|n| n == x.name())).collect(),
         None => Algorithm::ALL.to_vec(),
@@ -122,10 +128,15 @@ fn main() {
         noise_table(&args, &algs, &ne, &ud);
         return;
     }
-    println!(
-        "| alg | conv bumpless max s (n>3 s) | conv default max s (n>5 s) | p2p u_egr no fault max % (n>2) | p2p fault max % (n>3) | Δ̂ error fault max % (n>5) | FA grid s | FA fast s | FA fast+noise s | λ min fast | λ min fast+smoke |"
-    );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    if conv_only {
+        println!("| alg | conv bumpless max s (n>3 s) | conv default max s (n>5 s) | p2p u_egr no fault max % (n>2) |");
+        println!("|---|---|---|---|");
+    } else {
+        println!(
+            "| alg | conv bumpless max s (n>3 s) | conv default max s (n>5 s) | p2p u_egr no fault max % (n>2) | p2p fault max % (n>3) | Δ̂ error fault max % (n>5) | FA grid s | FA fast s | FA fast+noise s | λ min fast | λ min fast+smoke |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    }
     for alg in algs {
         let t0 = std::time::Instant::now();
         let p = params(&args, alg);
@@ -166,6 +177,9 @@ fn main() {
                 }
                 p2p = p2p.max(pp);
                 np2p += (pp > 2.0) as usize;
+                if list {
+                    eprintln!("case {} {n:.0} {d:.0} {st:?} {bumpless} {c:.2}", alg.name());
+                }
                 if detail && (c > if bumpless { 3.0 } else { 5.0 } || pp > 2.0 || fa > 0.0) {
                     eprintln!(
                         "  {} n={n:.0} d={d:.0} start={st:?} bumpless={bumpless}: conv {c:.2} s, p2p {pp:.2} %, FA {fa:.2} s",
@@ -173,6 +187,10 @@ fn main() {
                     );
                 }
             }
+        }
+        if conv_only {
+            println!("| {} | {cb:.2} ({nb}) | {cd:.2} ({nd}) | {p2p:.2} ({np2p}) |", alg.name());
+            continue;
         }
         // Faults: ±20 % EGR, ±12 % VGT from 2 s, bumpless start at the set-point positions.
         let (mut p2pf, mut np2pf, mut derr, mut nderr) = (0.0f64, 0, 0.0f64, 0);
