@@ -121,10 +121,12 @@ fn converges_from_far_plant_starts() {
 /// (0, 100) %); with the start-up air priority of session 6 3.96 s and 3.91 s (ISM_ADAPTIVE at
 /// 1000 rpm / 90 mg), and on this test's points VGSTA at 1000 rpm / 50 mg from (0, 100) % took
 /// 3.66 s bumpless; with its bumpless release (docs/controller.md#air-priority) the worst here is
-/// 3.48 s (VGSTA at 1000 rpm / 210 mg). The 3 s are not reached everywhere; the
-/// open-loop bound of `examples/min_time.rs` is 1.2–2.74 s (docs/controller.md#convergence-bound).
-const BUMPLESS_LIMIT: f64 = 3.6;
-const DEFAULT_LIMIT: f64 = 3.6;
+/// 3.48 s (VGSTA at 1000 rpm / 210 mg); with the landing at the x_egr^d flow and the bumpless
+/// hand-back (session 8) 3.05 s (ISM_ADAPTIVE at 2000 rpm / 210 mg, where the hold is not armed;
+/// the armed cases ≤ 3.00 s). The open-loop bound of `examples/min_time.rs` is 1.2–2.74 s
+/// (docs/controller.md#convergence-bound).
+const BUMPLESS_LIMIT: f64 = 3.1;
+const DEFAULT_LIMIT: f64 = 3.1;
 
 /// 300 s of the seeded fast cycle with the smoke limit: λ_O ≥ 1.2 at all times, no false alarm
 /// with and without sensor noise. Without the limit the same cycle goes below 1.0 (the test can

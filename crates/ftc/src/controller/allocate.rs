@@ -81,6 +81,14 @@ impl Controller {
         let stick_v = |q: Position| stick(q, self.prev_sat[1], p.u_vgt_min, p.u_vgt_max, p.sat_hyst);
         let mut pe = stick_e(inv_e((u[0] - leak_c) / (1.0 + d[0])));
         let mut pv = stick_v(inv_v(u[1] / (1.0 + d[1])));
+        // Air priority, landing (docs/controller.md#air-priority): after the hold the EGR is held
+        // at the flow that gives x_egr^d at the measured W_c (compensated like the law's flow),
+        // within its slew limit, and counts as saturated: the VGT serves the p_em row.
+        let landing = self.air.landing && !self.air.active;
+        if landing {
+            let w = (self.air.w_land - leak_c) / (1.0 + d[0]);
+            pe = held(pe, egr_position(pp, w, op.p_im, op.p_em, op.T_em, elo, ehi).pos, elo, ehi);
+        }
         // Diagnosis stage, fault tolerance: a stuck valve is no longer commanded; it is held at
         // its estimated position and counts as saturated, so that the other actuator serves
         // its row (the reallocation below) and the integrators and estimates do not wind up.
@@ -99,14 +107,16 @@ impl Controller {
         // the estimate; the non-adaptive laws keep the EGR-first order (measured:
         // docs/controller.md#anti-windup). An EGR held closed by the air priority is not merely
         // slew-rate limited either: with the VGT first it stayed at its closed limit while p_em
-        // rose above its reference (S2 up to 0.19 at 1000 rpm / 210 mg from (0, 100) %).
+        // rose above its reference (S2 up to 0.19 at 1000 rpm / 210 mg from (0, 100) %), nor is
+        // one held at the landing's flow.
         let at_limit = |q: Position, lo: f64, hi: f64| q.sat != 0 && (q.raw <= lo || q.raw >= hi);
         let vgt_first = adaptive
             && pe.sat != 0
             && at_limit(pv, p.u_vgt_min, p.u_vgt_max)
             && !at_limit(pe, p.u_egr_min, p.u_egr_max)
             && hold_e.is_none() // a held (stuck) EGR is never re-commanded
-            && !self.air.active;
+            && !self.air.active
+            && !landing;
         if pe.sat != 0 && !vgt_first {
             // EGR saturated: the VGT serves the p_em row with the EGR flow really obtained.
             let u1 = (1.0 + d[0]) * egr_flow(pp, pe.pos, op.p_im, op.p_em, op.T_em) + leak_c;
@@ -133,6 +143,26 @@ impl Controller {
 }
 
 impl Controller {
+    /// Air priority, the hand-back after the landing (docs/controller.md#air-priority): the EGR
+    /// row's integrator starts bumpless at the ṡ of the last commands on the model (compensated
+    /// flows), bounded by `bumpless_v_max` like the start (the integrator held since the start
+    /// would otherwise re-open the EGR by its stale value).
+    pub(super) fn land_handback(&mut self, op: &Operating, lin: &super::law::Linearised) {
+        let p = &self.p;
+        let pp = &self.plant;
+        let d = if p.algorithm.adaptive() { self.delta } else { [0.0; 2] };
+        let leak_c = if self.leak.flag { self.leak.leak_comp } else { 0.0 };
+        let off = self.diag.probe_applied();
+        let w = [
+            (1.0 + d[0]) * egr_flow(pp, self.out.u_egr - off[0], op.p_im, op.p_em, op.T_em) + leak_c,
+            (1.0 + d[1]) * vgt_flow(pp, self.out.u_vgt - off[1], op.p_em, op.T_em),
+        ];
+        let v = lin.red.sdot(w);
+        let vm = p.bumpless_v_max;
+        let z = super::law::bumpless_z(p, lin, [v[0].clamp(-vm, vm), v[1].clamp(-vm, vm)]);
+        self.z[0] = z[0];
+    }
+
     /// Diagnosis stage, active test (docs/diagnosis.md#active-test): the diagnosis' bounded
     /// command doublet added to the free (not held) actuators' positions, within the range and
     /// the slew-rate limit around the last command; the offset really applied is recorded for
@@ -242,6 +272,34 @@ mod tests {
         assert_eq!(a.sat[0], 1, "{:?}", a.pe);
         let u1 = (red.sdot(w)[1] - red.n[1] - red.g[1][0] * a.u[0]) / red.g[1][1];
         assert!((a.u[1] - u1).abs() <= 1e-9 * u1.abs(), "{:?} vs {u1}", a.u);
+    }
+
+    /// During the air-priority landing the EGR is held at the position of the landing's flow
+    /// (the flow that gives x_egr^d at the measured W_c), counts as saturated whatever the law
+    /// demands, and the VGT serves the p_em row with the EGR flow really obtained.
+    #[test]
+    fn air_priority_landing_holds_the_egr_at_the_x_target_flow() {
+        let (mut c, op) = at_default();
+        c.p.rate_egr = 0.0;
+        c.p.rate_vgt = 0.0;
+        let red = c.linearise(&op, &c.filt.clone(), &c.prev_raw.clone()).red;
+        let nd = map_lookup(op.n_e, op.u_delta);
+        let w_land = 0.8 * egr_flow(&c.plant, nd.u_egr, op.p_im, op.p_em, op.T_em);
+        c.air.landing = true;
+        c.air.w_land = w_land;
+        // The law asks for the map's flows or for twice the map's EGR flow: the EGR stays put.
+        for f in [1.0, 2.0] {
+            let w = [
+                f * egr_flow(&c.plant, nd.u_egr, op.p_im, op.p_em, op.T_em),
+                vgt_flow(&c.plant, nd.u_vgt, op.p_em, op.T_em),
+            ];
+            let v = red.sdot(w);
+            let a = c.allocate(&op, &red, v);
+            assert!((a.w_nom[0] - w_land).abs() <= 1e-9 * w_land, "{:?} vs {w_land}", a.w_nom);
+            assert_ne!(a.sat[0], 0, "{:?}", a.pe);
+            let u1 = (v[1] - red.n[1] - red.g[1][0] * a.u[0]) / red.g[1][1];
+            assert!((a.u[1] - u1).abs() <= 1e-9 * u1.abs(), "{:?} vs {u1}", a.u);
+        }
     }
 
     /// Reallocation: when the EGR saturates, the VGT serves the p_em row with the EGR flow

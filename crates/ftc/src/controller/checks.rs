@@ -92,7 +92,7 @@ impl Controller {
         let o = &self.out;
         let f = &self.filt;
         let r = &self.prev_raw;
-        let named: [(&str, f64); 52] = [
+        let named: [(&str, f64); 54] = [
             ("u_egr", o.u_egr),
             ("u_vgt", o.u_vgt),
             ("lambda_O_ref", o.lambda_O_ref),
@@ -145,6 +145,8 @@ impl Controller {
             ("air priority lowest deficit", self.air.d_min),
             ("air priority time of the lowest deficit", self.air.t_min),
             ("air priority start", self.air.t_arm),
+            ("air priority release", self.air.t_rel),
+            ("air priority landing EGR flow", self.air.w_land),
         ];
         if let Some((n, v)) = named.iter().find(|(_, v)| !v.is_finite()) {
             return Err(format!("{n} = {v} is not finite"));

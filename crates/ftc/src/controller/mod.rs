@@ -167,11 +167,15 @@ impl Controller {
         // the intake balance over that interval uses it (`monitor`).
         let n_e_held = if self.started { self.prev_n_e } else { op.n_e };
         // 2. Set-points, step detection, prefilter.
+        let landing = self.air.landing;
         let r = self.reference(t, y, &op);
         // 3. Reduced model, sliding variables, gains, bumpless start, the law, on the law's
         //    estimate of the noisy measurements.
         let op_law = self.law_estimate(&op);
         let lin = self.linearise(&op_law, &r.filt, &r.raw);
+        if landing && !self.air.landing {
+            self.land_handback(&op_law, &lin);
+        }
         let law = self.sliding_law(&lin, r.w0);
         // 4. Compensation, inversion, rate limits, reallocation.
         let a = self.allocate(&op_law, &lin.red, [law[0].v, law[1].v]);

@@ -62,7 +62,8 @@ pub(super) fn lags(p: &Params, raw: &Targets, f: &Prefilter) -> bool {
 
 /// Air priority state (docs/controller.md#air-priority): whether the EGR is held closed,
 /// whether a hold took place since the last set-point step, the lowest turbo-speed lag of the
-/// hold and when it was reached, and when the hold began.
+/// hold and when it was reached, and when the hold began; whether the landing after the hold is
+/// on, when it began, and its EGR flow (the flow that gives x_egr^d at the measured W_c) [kg/s].
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(super) struct AirHold {
     pub active: bool,
@@ -70,6 +71,9 @@ pub(super) struct AirHold {
     pub d_min: f64,
     pub t_min: f64,
     pub t_arm: f64,
+    pub landing: bool,
+    pub t_rel: f64,
+    pub w_land: f64,
 }
 
 /// The lowest factor of the W_c^d lowering after an air-priority hold.
@@ -82,13 +86,15 @@ impl AirHold {
     /// fresh air), once `d` < `air_off`, once `d` has not fallen by `air_rate`·(time since its
     /// last minimum) for `air_stall`, or after `air_max`, and stays ended until the next step,
     /// so that it cannot lock (every equilibrium stalls the lag) nor alternate with the law.
+    /// The release starts the landing, which ends (latched as well) once `d` < `air_off`, after
+    /// `air_max` or at a step.
     #[allow(clippy::too_many_arguments)]
     pub fn update(&mut self, p: &Params, t: f64, d: f64, air_ok: bool, first: bool, arm: bool, step: bool) {
         if first {
             let on = arm && p.air_on > 0.0 && d > p.air_on;
-            *self = AirHold { active: on, armed: on, d_min: d, t_min: t, t_arm: t };
+            *self = AirHold { active: on, armed: on, d_min: d, t_min: t, t_arm: t, t_rel: t, ..AirHold::default() };
         } else if step {
-            *self = AirHold { active: false, armed: false, ..*self };
+            *self = AirHold { active: false, armed: false, landing: false, ..*self };
         } else if self.active {
             if d <= self.d_min - p.air_rate * (t - self.t_min) {
                 self.d_min = d;
@@ -96,7 +102,11 @@ impl AirHold {
             }
             if air_ok || d < p.air_off || t - self.t_min >= p.air_stall || t - self.t_arm >= p.air_max {
                 self.active = false;
+                self.landing = true;
+                self.t_rel = t;
             }
+        } else if self.landing && (d < p.air_off || t - self.t_rel >= p.air_max) {
+            self.landing = false;
         }
     }
 }
@@ -130,6 +140,9 @@ impl Controller {
             p.air_share <= 0.0 || (w_x > 0.0 && raw.W_egr < p.air_share * w_x)
         };
         self.air.update(p, t, lag, air_ok, first, arm, step);
+        // The landing's EGR flow: x_egr = W_egr/(W_c + W_egr) (docs/plant-model.md#auxiliary-outputs)
+        // is x_egr^d at the measured W_c for W_egr = x^d/(1 − x^d)·W_c (x^d ≤ 0.6, `demand`).
+        self.air.w_land = if self.air.landing { x / (1.0 - x) * op.W_c.max(0.0) } else { 0.0 };
         self.prev_n_e = op.n_e;
         self.prev_u_delta = op.u_delta;
         self.prev_raw = raw;
@@ -151,13 +164,14 @@ impl Controller {
         } else {
             1.0
         };
-        // While the air priority holds the EGR, the W_c reference follows the measured W_c (the
-        // W_c row is given up): the prefilter state is W_c/k, so that the lowered reference is
-        // the measured W_c during the hold and at the release, which is therefore bumpless (with
-        // the state at W_c the lowering made the reference jump by ℓ·W_c at the release, and the
-        // law's re-opening of the EGR undershot W_c^d: λ_O fell below its tolerance); from there
-        // it reaches W_c^d with the prefilter's τ_f (docs/controller.md#air-priority).
-        if self.air.active && p.air_handover {
+        // While the air priority holds the EGR (closed, or at the landing's flow), the W_c
+        // reference follows the measured W_c (the W_c row is given up): the prefilter state is
+        // W_c/k, so that the lowered reference is the measured W_c during the hold and at the
+        // hand-back to the law, which is therefore bumpless (with the state at W_c the lowering
+        // made the reference jump by ℓ·W_c, and the law's re-opening of the EGR undershot W_c^d:
+        // λ_O fell below its tolerance); from there it reaches W_c^d with the prefilter's τ_f
+        // (docs/controller.md#air-priority).
+        if (self.air.active || self.air.landing) && p.air_handover {
             self.filt.y[0] = op.W_c / k;
             self.filt.dy[0] = (raw.W_c - self.filt.y[0]) / p.tau_f;
         }
@@ -319,5 +333,22 @@ mod tests {
             a.update(&p, k as f64 * h, 0.5 - 0.05 * k as f64 * h, false, false, true, false);
         }
         assert!(((k as f64 * h) - p.air_max).abs() < 1.5 * h, "released after {} s", k as f64 * h);
+        // The release starts the landing; it ends after air_max, on a small lag or at a step.
+        assert!(a.landing && !a.active);
+        let t_rel = k as f64 * h;
+        let mut j = 0;
+        while a.landing && j < 1000 {
+            j += 1;
+            a.update(&p, t_rel + j as f64 * h, 0.05, false, false, true, false);
+        }
+        assert!(((j as f64 * h) - p.air_max).abs() < 1.5 * h, "landing ended after {} s", j as f64 * h);
+        for (d, step) in [(0.5 * p.air_off, false), (0.05, true)] {
+            let mut a = AirHold::default();
+            a.update(&p, 0.0, 0.3, false, true, true, true);
+            a.update(&p, h, 0.3, true, false, true, false);
+            assert!(a.landing, "the release did not start the landing");
+            a.update(&p, 2.0 * h, d, false, false, true, step);
+            assert!(!a.landing, "the landing did not end (lag {d}, step {step})");
+        }
     }
 }
