@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{89e87e18-4984-6399-f325-9b681236a141}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{ecc5eab0-f198-9e9e-381c-f1fa739d7b8b}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -411,7 +411,7 @@
     <ScalarVariable name="air_on" valueReference="394" description="Air priority at start-up: with the turbo speed more than this below omega_t_ref (relative) the EGR is held closed (0 = off)" causality="parameter" variability="fixed">
       <Real min="0" max="0.9" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="air_off" valueReference="395" description="Air priority: release once the turbo-speed lag is below this (relative to omega_t_ref)" causality="parameter" variability="fixed">
+    <ScalarVariable name="air_off" valueReference="395" description="Air priority: release (and end of the landing) once the turbo-speed lag is below this (relative to omega_t_ref)" causality="parameter" variability="fixed">
       <Real min="0" max="0.9" start="0.02"/>
     </ScalarVariable>
     <ScalarVariable name="air_stall" valueReference="396" description="Air priority: release once the turbo-speed lag has not fallen for this long" causality="parameter" variability="fixed">
@@ -420,7 +420,7 @@
     <ScalarVariable name="air_rate" valueReference="399" description="Air priority: the fall of the turbo-speed lag per second that counts as progress" causality="parameter" variability="fixed">
       <Real unit="1/s" min="0" max="1" start="0.02"/>
     </ScalarVariable>
-    <ScalarVariable name="air_max" valueReference="397" description="Air priority: longest hold of the EGR" causality="parameter" variability="fixed">
+    <ScalarVariable name="air_max" valueReference="397" description="Air priority: longest hold of the EGR, and longest landing after it" causality="parameter" variability="fixed">
       <Real unit="s" min="0" max="30" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="air_lam" valueReference="387" description="Air priority: release once the fresh air per fuel is this times lambda_O_ref (0 = never)" causality="parameter" variability="fixed">

@@ -215,8 +215,9 @@ fmi2::parameters! {
         /// `air_rate`) or `air_max` has passed; 0 = off [-].
         air_on: f64 = 0.1, "Air priority at start-up: with the turbo speed more than this below omega_t_ref (relative) the EGR is held closed (0 = off)" =>
             real 394 "air_on" [air_on] (None, range::AIR_LAG) "";
-        /// Release of the air priority once the turbo-speed lag is below this [-].
-        air_off: f64 = 0.02, "Air priority: release once the turbo-speed lag is below this (relative to omega_t_ref)" =>
+        /// Release of the air priority, and end of the landing after it, once the turbo-speed
+        /// lag is below this [-].
+        air_off: f64 = 0.02, "Air priority: release (and end of the landing) once the turbo-speed lag is below this (relative to omega_t_ref)" =>
             real 395 "air_off" [air_off] (None, range::AIR_LAG) "";
         /// Release of the air priority once the lag has not reached a new minimum (falling by
         /// at least `air_rate` per second) for this long [s].
@@ -225,8 +226,8 @@ fmi2::parameters! {
         /// The fall of the turbo-speed lag per second that counts as a new minimum [1/s].
         air_rate: f64 = 0.02, "Air priority: the fall of the turbo-speed lag per second that counts as progress" =>
             real 399 "air_rate" [air_rate] (Some("1/s"), range::AIR_RATE) "";
-        /// Longest hold of the air priority [s].
-        air_max: f64 = 3.0, "Air priority: longest hold of the EGR" =>
+        /// Longest hold of the air priority, and longest landing after it [s].
+        air_max: f64 = 3.0, "Air priority: longest hold of the EGR, and longest landing after it" =>
             real 397 "air_max" [air_max] (Some("s"), range::AIR_TIME) "";
         /// Release of the air priority once the fresh air per fuel W_c/(AFs·W_f) is this times
         /// λ_O^d; 0 = never [-].
