@@ -146,3 +146,26 @@ fn active_schemes_vary_no_more_than_sta_in_f2_and_f4() {
         }
     }
 }
+
+/// With the law-path observer on (docs/controller.md#law-path-observer), STA's commands lose
+/// their noise and F4 compares the leak responses. Before Δ̂_vgt held under a confirmed leak,
+/// ISM_ADAPTIVE's u_vgt varied 0.678 %/s against STA's 0.667 %/s
+/// (docs/controller.md#law-path-observer-and-the-diagnosis).
+#[test]
+fn active_schemes_vary_no_more_than_sta_in_f4_with_the_observer() {
+    let sc = scenarios().into_iter().find(|s| s.name == "F4").unwrap();
+    let tv = |alg: Algorithm| {
+        let p = Params {
+            algorithm: alg,
+            obs_sigma: [500.0, 1000.0, 0.002],
+            obs_accel: [3e3, 1e5, 0.1],
+            ..Params::default()
+        };
+        metrics(&run(&p, &sc, 180.0).unwrap(), &sc, p.sample_period).tv
+    };
+    let sta = tv(Algorithm::STA);
+    for alg in [Algorithm::CESTA, Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
+        let t = tv(alg);
+        assert!(t[0] <= sta[0] && t[1] <= sta[1], "{alg:?} F4: TV {t:?} > STA {sta:?}");
+    }
+}

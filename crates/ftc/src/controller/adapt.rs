@@ -82,8 +82,11 @@ impl Controller {
             // cleared meanwhile, in `monitor`), so Δ̂_egr holds. Adapting both on the one path
             // let Δ̂_egr absorb L̂'s error again (F4: |Δ̂_egr| up to 0.15–0.25, and CESTA's EGR
             // command in a 1.5 Hz limit cycle; docs/controller.md#adaptive-fault-estimation).
+            // Δ̂_vgt holds as well: the p_em row then sees the leak compensation's transient,
+            // which Δ̂_vgt learnt as a VGT fault (F4, ISM_ADAPTIVE: Δ̂_vgt 0.018 and a 3 % VGT
+            // swing, docs/controller.md#law-path-observer-and-the-diagnosis).
             if self.leak.flag {
-                frozen[0] = true;
+                frozen = [true, true];
             }
             adapt(&mut self.delta, &phi, w, p.gamma, p.phi0, h, frozen, p.delta_min, p.delta_max);
         }
