@@ -51,12 +51,10 @@ pub struct PathTest {
     pub fits: [Fit; 3],
     /// Samples in the fits.
     pub n: u32,
-    /// Time since the path's CUSUM left zero [s].
-    pub rising: f64,
     /// Index of the latched model, or −1.
     pub chosen: i8,
     /// The fitted signals, each the per-interval equation term through the residual filter
-    /// started at 0 when the path's CUSUM left zero ([`PathTest::filter`]): EGR (r_egr,
+    /// started at 0 when the path's CUSUM left zero (`PathTest::filter`): EGR (r_egr,
     /// W_egr,nom, 1, W_egr,D1, g_egr), VGT (r_vgt, W_t,nom, W_t,bal, g_vgt, unused).
     #[serde(default)]
     pub filt: [f64; 5],

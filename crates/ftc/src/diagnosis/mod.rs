@@ -56,8 +56,6 @@ pub struct Tuning {
     pub flag_lr: f64,
     /// Least amount of data for a parametric decision [s].
     pub fit_min: f64,
-    /// Time after the path's CUSUM left zero before its data enter the fits [s].
-    pub fit_skip: f64,
     /// A structural signature must be stable this long before it is reported [s].
     pub confirm: f64,
     /// An episode ends when every CUSUM statistic has been zero this long [s].
@@ -85,7 +83,6 @@ impl Tuning {
         fit_lr_floor: 0.3,
         flag_lr: 2.0,
         fit_min: 0.5,
-        fit_skip: 0.0,
         confirm: 0.6,
         clear: 5.0,
         probe: probe::ProbeTuning::DEFAULT,
@@ -253,10 +250,7 @@ impl Diagnoser {
         let o = &self.out;
         let fl =
             [o.sensor_bias_hat, o.delta_egr, o.delta_vgt, o.leak, o.egr_stuck_pos, o.vgt_stuck_pos, self.idle_time];
-        let fits = self
-            .paths
-            .iter()
-            .flat_map(|p| p.fits.iter().flat_map(|f| [f.yy, f.yp, f.pp]).chain([p.rising]).chain(p.filt));
+        let fits = self.paths.iter().flat_map(|p| p.fits.iter().flat_map(|f| [f.yy, f.yp, f.pp]).chain(p.filt));
         if !fl.iter().copied().chain(fits).chain(o.r).all(f64::is_finite) {
             return Err("a diagnosis value is not finite".to_string());
         }
@@ -356,10 +350,6 @@ impl Diagnoser {
             };
             pt.filter(raw, al);
             if idle {
-                continue;
-            }
-            pt.rising += h;
-            if pt.rising < t.fit_skip {
                 continue;
             }
             let y = pt.filt;

@@ -232,16 +232,12 @@ pub fn interval(p: &Params, c: &ModelConsts, a: &Point, b: &Point, h: f64) -> In
 pub struct Residuals {
     /// Filtered residuals.
     pub r: [f64; N_RES],
-    /// Filtered W_egr (D1), W_t (D1 + D2), W_egr,nom, g_egr, W_t,nom, g_vgt.
-    pub flows: [f64; 6],
     /// Sensitivities of the last interval (∂f_c/∂p_im, ∂W_t,nom/∂p_em, ∂(W_ei − W_egr,nom)/∂p_im).
     pub sens: [f64; 3],
     /// Previous sample.
     pub prev: Point,
     /// Whether `prev` holds a sample.
     pub primed: bool,
-    /// Whether the filters have seen an interval.
-    pub started: bool,
 }
 
 impl Residuals {
@@ -275,17 +271,10 @@ impl Residuals {
         let iv = interval(p, c, &self.prev, &pt.held_from(p, c, &self.prev), h);
         self.prev = pt;
         // The residual filters start at 0 (a single interval's equation error is dominated by
-        // the differenced noise); the flow filters at the first interval.
-        let first = !self.started;
-        self.started = true;
+        // the differenced noise).
         let al = 1.0 - (-h / tau).exp();
         for i in 0..N_RES {
             self.r[i] += al * (iv.e[i] - self.r[i]);
-        }
-        let al = if first { 1.0 } else { al };
-        let fl = [iv.w_egr, iv.w_t, iv.nom[0], iv.nom[1], iv.nom[2], iv.nom[3]];
-        for (y, x) in self.flows.iter_mut().zip(fl) {
-            *y += al * (x - *y);
         }
         // The sensitivities vary slowly and only scale the bias estimates (averaged there).
         self.sens = iv.sens;
@@ -316,7 +305,7 @@ impl Residuals {
             p.degr_dpim,
             p.n_e,
         ];
-        if !self.r.iter().chain(&self.flows).chain(&self.sens).chain(&pv).all(|v| v.is_finite()) {
+        if !self.r.iter().chain(&self.sens).chain(&pv).all(|v| v.is_finite()) {
             return Err("a diagnosis residual is not finite".to_string());
         }
         // n_e as the operating point clamps it (controller/measure.rs).
@@ -375,13 +364,13 @@ mod tests {
         let mut r = Residuals::default();
         r.update(&p, &c, at(1.2e5), 0.01, 0.2);
         r.update(&p, &c, at(1.19e5), 0.01, 0.2);
-        let before = (r.r, r.flows);
+        let before = r.r;
         let clamp = P_IM_MIN_REL * p.p_amb;
         assert!(at(clamp).clamped && !at(1.19e5).clamped);
         r.update(&p, &c, at(clamp), 0.01, 0.2);
         r.update(&p, &c, at(1.18e5), 0.01, 0.2);
-        assert_eq!((r.r, r.flows), before, "held over both intervals touching the clamped sample");
+        assert_eq!(r.r, before, "held over both intervals touching the clamped sample");
         r.update(&p, &c, at(1.17e5), 0.01, 0.2);
-        assert_ne!(r.r, before.0);
+        assert_ne!(r.r, before);
     }
 }
