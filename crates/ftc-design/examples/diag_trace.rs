@@ -8,8 +8,8 @@
 use ftc::diagnosis::Class;
 use ftc::{Algorithm, Params};
 use ftc_design::cli::with_overrides;
-use ftc_design::diag_bench::{STEP_DELAY, faults};
-use ftc_design::sim::{Drive, FastCycle, Noise, RunConfig, Segment, run_cfg, scenarios};
+use ftc_design::diag_bench::{drive, faults};
+use ftc_design::sim::{Drive, FastCycle, Noise, RunConfig, run_cfg, scenarios};
 
 fn main() -> Result<(), String> {
     let a: Vec<String> = std::env::args().collect();
@@ -23,16 +23,7 @@ fn main() -> Result<(), String> {
     let dt =
         a.get(8).filter(|s| !s.starts_with("--")).map_or(Ok(0.05), |s| s.parse::<f64>()).map_err(|e| e.to_string())?;
     let p = Params { algorithm: alg, ..with_overrides(Params::default(), &a)? };
-    let up = if matches!(class, Class::EGR_STUCK | Class::VGT_STUCK) {
-        mag > 0.0
-    } else {
-        d < 130.0 || (d == 130.0 && t0 < 12.0)
-    };
-    let d2 = if up { (d + 30.0).min(210.0) } else { (d - 30.0).max(50.0) };
-    let segs = vec![
-        Segment { t0: 0.0, from: (n, d), to: (n, d), ramp: 0.0 },
-        Segment { t0: t0 + STEP_DELAY, from: (n, d), to: (n, d2), ramp: 0.0 },
-    ];
+    let segs = drive(class, mag, n, d, t0);
     // `--thesis F3`: the thesis profile with the faults of that scenario instead (noise-free
     // as in `closed_loop`; times after T0).
     let cfg = match a.iter().position(|x| x == "--thesis") {

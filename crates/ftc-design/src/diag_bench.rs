@@ -163,6 +163,23 @@ pub fn run_case(alg: Algorithm, n: f64, d: f64, class: Class, mag: f64, t0: f64,
     run_case_with(&Params::default(), alg, n, d, class, mag, t0, seed)
 }
 
+/// The benchmark's drive of one run: its grid point held until `STEP_DELAY` after the onset
+/// `t0`, then a u_δ step of 30 mg (up below 130 mg, down above, at 130 mg by the onset; for
+/// the stuck classes in the direction of the sign of `mag`) — the excitation of
+/// docs/diagnosis.md#isolability.
+pub fn drive(class: Class, mag: f64, n: f64, d: f64, t0: f64) -> Vec<Segment> {
+    let up = if matches!(class, Class::EGR_STUCK | Class::VGT_STUCK) {
+        mag > 0.0
+    } else {
+        d < 130.0 || (d == 130.0 && t0 < 12.0)
+    };
+    let d2 = if up { (d + 30.0).min(210.0) } else { (d - 30.0).max(50.0) };
+    vec![
+        Segment { t0: 0.0, from: (n, d), to: (n, d), ramp: 0.0 },
+        Segment { t0: t0 + STEP_DELAY, from: (n, d), to: (n, d2), ramp: 0.0 },
+    ]
+}
+
 /// [`run_case`] with the parameters `base` (its algorithm replaced by `alg`).
 #[allow(clippy::too_many_arguments)]
 pub fn run_case_with(
@@ -176,16 +193,7 @@ pub fn run_case_with(
     seed: u64,
 ) -> Result<Res, String> {
     let p = Params { algorithm: alg, ..base.clone() };
-    let up = if matches!(class, Class::EGR_STUCK | Class::VGT_STUCK) {
-        mag > 0.0
-    } else {
-        d < 130.0 || (d == 130.0 && t0 < 12.0)
-    };
-    let d2 = if up { (d + 30.0).min(210.0) } else { (d - 30.0).max(50.0) };
-    let segs = vec![
-        Segment { t0: 0.0, from: (n, d), to: (n, d), ramp: 0.0 },
-        Segment { t0: t0 + STEP_DELAY, from: (n, d), to: (n, d2), ramp: 0.0 },
-    ];
+    let segs = drive(class, mag, n, d, t0);
     let cfg = RunConfig {
         drive: Drive::Fast(FastCycle { segments: segs }),
         noise: Some(Noise::realistic(seed)),
