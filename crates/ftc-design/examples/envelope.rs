@@ -141,7 +141,8 @@ fn main() {
         let t0 = std::time::Instant::now();
         let p = params(&args, alg);
         let ts = p.sample_period;
-        let (mut cb, mut cd, mut nb, mut nd, mut p2p, mut np2p, mut fa_grid) = (0.0f64, 0.0f64, 0, 0, 0.0f64, 0, 0.0);
+        let (mut cb, mut cd) = (Worst::default(), Worst::default());
+        let (mut p2p, mut np2p, mut fa_grid) = (0.0f64, 0, 0.0);
         let mut cases: Vec<Case> = vec![];
         for &n in &ne {
             for &d in &ud {
@@ -168,13 +169,7 @@ fn main() {
                 let pp = settled_p2p(&tr, 12.0, |s: &Sample| s.u_egr);
                 let fa: f64 = flagged_time(&tr, ts).iter().sum();
                 fa_grid += fa;
-                if bumpless {
-                    cb = cb.max(c);
-                    nb += (c > 3.0) as usize;
-                } else {
-                    cd = cd.max(c);
-                    nd += (c > 5.0) as usize;
-                }
+                tally(c, bumpless, &mut cb, &mut cd);
                 p2p = p2p.max(pp);
                 np2p += (pp > 2.0) as usize;
                 if list {
@@ -189,7 +184,14 @@ fn main() {
             }
         }
         if conv_only {
-            println!("| {} | {cb:.2} ({nb}) | {cd:.2} ({nd}) | {p2p:.2} ({np2p}) |", alg.name());
+            println!(
+                "| {} | {:.2} ({}) | {:.2} ({}) | {p2p:.2} ({np2p}) |",
+                alg.name(),
+                cb.max,
+                cb.over,
+                cd.max,
+                cd.over
+            );
             continue;
         }
         // Faults: ±20 % EGR, ±12 % VGT from 2 s, bumpless start at the set-point positions.
@@ -245,10 +247,12 @@ fn main() {
         let f_noise = fast_run(Some(Noise::realistic(7)), true);
         let f_smoke = fast_run(None, true);
         println!(
-            "| {} | {:.2} ({nb}) | {:.2} ({nd}) | {:.2} ({np2p}) | {:.2} ({np2pf}) | {} | {:.1} | {:.1} | {:.1} | {:.3} | {:.3} |",
+            "| {} | {:.2} ({}) | {:.2} ({}) | {:.2} ({np2p}) | {:.2} ({np2pf}) | {} | {:.1} | {:.1} | {:.1} | {:.3} | {:.3} |",
             alg.name(),
-            cb,
-            cd,
+            cb.max,
+            cb.over,
+            cd.max,
+            cd.over,
             p2p,
             p2pf,
             if alg.adaptive() { format!("{:.1} ({nderr})", 100.0 * derr) } else { "–".into() },
@@ -289,8 +293,9 @@ fn noise_table(args: &[String], algs: &[Algorithm], ne: &[f64], ud: &[f64]) {
     for &alg in algs {
         let t0 = std::time::Instant::now();
         let p = params(args, alg);
-        let (mut pp, mut rms, mut xd, mut ld, mut cb, mut cd) = (vec![], vec![], 0.0f64, 0.0f64, 0.0f64, 0.0f64);
-        let (mut nx, mut nl, mut nb, mut nd) = (0, 0, 0, 0);
+        let (mut pp, mut rms, mut xd, mut ld) = (vec![], vec![], 0.0f64, 0.0f64);
+        let (mut cb, mut cd) = (Worst::default(), Worst::default());
+        let (mut nx, mut nl) = (0, 0);
         let mut k = 0u64;
         for &n in ne {
             for &d in ud {
@@ -324,13 +329,7 @@ fn noise_table(args: &[String], algs: &[Algorithm], ne: &[f64], ud: &[f64]) {
                             ld = ld.max(l);
                             nx += (x > 0.01) as usize;
                             nl += (l > 0.05) as usize;
-                            if bumpless {
-                                cb = cb.max(c);
-                                nb += (c > 3.0) as usize;
-                            } else {
-                                cd = cd.max(c);
-                                nd += (c > 5.0) as usize;
-                            }
+                            tally(c, bumpless, &mut cb, &mut cd);
                             if args.iter().any(|a| a == "--detail") && (x > 0.01 || l > 0.05 || c > 5.0) {
                                 eprintln!(
                                     "  {} n={n:.0} d={d:.0} start={st:?} bumpless={bumpless}: conv {c:.2} s, p2p {q:.2} %, x dev {x:.4}, λ dev {l:.3}",
@@ -345,7 +344,7 @@ fn noise_table(args: &[String], algs: &[Algorithm], ne: &[f64], ud: &[f64]) {
         let mx = |v: &[f64]| v.iter().fold(0.0f64, |a, &b| a.max(b));
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
         println!(
-            "| {} | {:.2} / {:.2} | {:.2} / {:.2} | {:.4} ({nx}) | {:.3} ({nl}) | {:.2} ({nb}) | {:.2} ({nd}) |",
+            "| {} | {:.2} / {:.2} | {:.2} / {:.2} | {:.4} ({nx}) | {:.3} ({nl}) | {:.2} ({}) | {:.2} ({}) |",
             alg.name(),
             mx(&pp),
             mean(&pp),
@@ -353,9 +352,26 @@ fn noise_table(args: &[String], algs: &[Algorithm], ne: &[f64], ud: &[f64]) {
             mean(&rms),
             xd,
             ld,
-            cb,
-            cd
+            cb.max,
+            cb.over,
+            cd.max,
+            cd.over
         );
         eprintln!("  ({} in {:.1} s, {} runs)", alg.name(), t0.elapsed().as_secs_f64(), pp.len());
     }
+}
+
+/// The worst convergence time of a set of runs and how many exceed the target.
+#[derive(Default)]
+struct Worst {
+    max: f64,
+    over: usize,
+}
+
+/// Counts a convergence time `c` against the targets of issue #9: ≤ 3 s with a bumpless start
+/// (`b`), ≤ 5 s from the default start positions (`d`).
+fn tally(c: f64, bumpless: bool, b: &mut Worst, d: &mut Worst) {
+    let (w, target) = if bumpless { (b, 3.0) } else { (d, 5.0) };
+    w.max = w.max.max(c);
+    w.over += (c > target) as usize;
 }

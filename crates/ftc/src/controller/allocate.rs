@@ -62,8 +62,7 @@ impl Controller {
         let pp = &self.plant;
         let h = p.sample_period;
         let adaptive = p.algorithm.adaptive();
-        let d = if adaptive { self.delta } else { [0.0; 2] };
-        let leak_c = if self.leak.flag { self.leak.leak_comp } else { 0.0 };
+        let (d, leak_c) = self.compensation();
         let mut u = red.flows_for(v);
         // The law's slew-rate box is around its own last command, without the diagnosis'
         // active-test offset (docs/diagnosis.md#active-test).
@@ -143,6 +142,14 @@ impl Controller {
 }
 
 impl Controller {
+    /// The fault estimates Δ̂ the allocation compensates (only the adaptive laws') and the leak
+    /// compensation L̂ (while the leak is flagged): the plant gets U = (1 + Δ̂)·W_nom + [L̂, 0]
+    /// at the nominal valve flows W_nom (docs/controller.md#structure-of-one-sample, step 5).
+    pub(super) fn compensation(&self) -> ([f64; 2], f64) {
+        let d = if self.p.algorithm.adaptive() { self.delta } else { [0.0; 2] };
+        (d, if self.leak.flag { self.leak.leak_comp } else { 0.0 })
+    }
+
     /// Air priority, the hand-back after the landing (docs/controller.md#air-priority): the EGR
     /// row's integrator starts bumpless at the ṡ of the last commands on the model (compensated
     /// flows), bounded by `bumpless_v_max` like the start (the integrator held since the start
@@ -150,8 +157,7 @@ impl Controller {
     pub(super) fn land_handback(&mut self, op: &Operating, lin: &super::law::Linearised) {
         let p = &self.p;
         let pp = &self.plant;
-        let d = if p.algorithm.adaptive() { self.delta } else { [0.0; 2] };
-        let leak_c = if self.leak.flag { self.leak.leak_comp } else { 0.0 };
+        let (d, leak_c) = self.compensation();
         let off = self.diag.probe_applied();
         let w = [
             (1.0 + d[0]) * egr_flow(pp, self.out.u_egr - off[0], op.p_im, op.p_em, op.T_em) + leak_c,

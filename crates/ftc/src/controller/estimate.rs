@@ -119,8 +119,7 @@ impl Controller {
             // Observer off: the estimate is the measurement, no prediction is used.
             return;
         }
-        let d = if self.p.algorithm.adaptive() { self.delta } else { [0.0; 2] };
-        let leak_c = if self.leak.flag { self.leak.leak_comp } else { 0.0 };
+        let (d, leak_c) = self.compensation();
         let u = [(1.0 + d[0]) * a.w_nom[0] + leak_c, (1.0 + d[1]) * a.w_nom[1]];
         let sd = red.sdot(u);
         let p_im = self.consts.k1 * (op.W_c + u[0] - red.k_e * op.p_im);

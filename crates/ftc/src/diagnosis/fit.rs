@@ -201,8 +201,9 @@ mod tests {
     }
 
     /// The flow-gain model is favoured under a flow-gain fault with excitation and not under a
-    /// leak (the leak model fits better), nor with too little data; the likelihood ratio's noise
-    /// level is the best model's score between `fit_lr_floor`² and 1.
+    /// leak (the leak model fits better), nor with too little data; the decision's likelihood
+    /// ratio (`decide`, not this flag) takes the best model's score as its noise level, between
+    /// `fit_lr_floor`² and 1.
     #[test]
     fn flow_favoured_follows_the_better_fit() {
         let t = Tuning::default();
