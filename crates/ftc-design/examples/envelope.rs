@@ -23,7 +23,10 @@
 //!
 //! `cargo run --release -p ftc-design --example envelope [-- --alg CESTA_L2,PI --quick --detail]`
 //! (`--conv-only`: the convergence and fault-free p2p columns only, without the fault runs and
-//! the fast cycle; `--list`: every case's convergence time on stderr).
+//! the fast cycle; `--list`: every case's convergence time on stderr; `--random N --seed S`:
+//! instead of the grid, N seeded random off-grid cases, a point in 1000–2000 rpm × 50–210 mg
+//! and a start in 0–80 % EGR × 20–100 % VGT each; `--noise`: the sensor noise on the
+//! convergence runs, a seed per case).
 
 use airpath::Faults;
 use ftc::params::{Algorithm, Params};
@@ -64,6 +67,11 @@ fn main() {
         .map(|_| (rng.range(1000.0, 2000.0), rng.range(50.0, 210.0), rng.range(0.0, 80.0), rng.range(20.0, 100.0)))
         .collect();
     let fast = FastCycle::new(2024, 300.0, (1500.0, 120.0));
+    // --random N --seed S: N seeded random off-grid cases instead of the grid; --noise: sensor
+    // noise on the convergence runs.
+    let random: Option<usize> = get("--random").map(|s| s.parse().unwrap());
+    let seed: u64 = get("--seed").map_or(1, |s| s.parse().unwrap());
+    let noisy = args.iter().any(|a| a == "--noise") && get("--csv").is_none();
     // One case to a CSV: --case n_e,u_delta[,u_egr0,u_vgt0] [--default-start] [--fault egr,vgt]
     // [--fast] [--noise] [--smoke] [--dur s] --csv path
     if let Some(path) = get("--csv") {
@@ -154,10 +162,19 @@ fn main() {
         for &(n, d, e, v) in &extra {
             cases.push((n, d, Some((e, v))));
         }
-        for &(n, d, st) in &cases {
+        if let Some(k) = random {
+            cases = random_cases(k, seed);
+        }
+        for (i, &(n, d, st)) in cases.iter().enumerate() {
             for bumpless in [true, false] {
-                let cfg =
-                    RunConfig { drive: Drive::Constant(n, d), plant_start: st, bumpless, ..RunConfig::thesis(20.0) };
+                let noise = if noisy { Some(Noise::realistic(seed.wrapping_mul(1000) + i as u64)) } else { None };
+                let cfg = RunConfig {
+                    drive: Drive::Constant(n, d),
+                    plant_start: st,
+                    bumpless,
+                    noise,
+                    ..RunConfig::thesis(20.0)
+                };
                 let tr = match run_cfg(&p, &cfg) {
                     Ok(tr) => tr,
                     Err(e) => {
@@ -173,7 +190,7 @@ fn main() {
                 p2p = p2p.max(pp);
                 np2p += (pp > 2.0) as usize;
                 if list {
-                    eprintln!("case {} {n:.0} {d:.0} {st:?} {bumpless} {c:.2}", alg.name());
+                    eprintln!("case {} {n:.1} {d:.1} {st:?} {bumpless} {c:.2}", alg.name());
                 }
                 if detail && (c > if bumpless { 3.0 } else { 5.0 } || pp > 2.0 || fa > 0.0) {
                     eprintln!(
@@ -359,6 +376,18 @@ fn noise_table(args: &[String], algs: &[Algorithm], ne: &[f64], ud: &[f64]) {
         );
         eprintln!("  ({} in {:.1} s, {} runs)", alg.name(), t0.elapsed().as_secs_f64(), pp.len());
     }
+}
+
+/// `k` seeded random cases: a point uniform in 1000–2000 rpm × 50–210 mg/cycle and a plant start
+/// uniform in 0–80 % EGR × 20–100 % VGT.
+fn random_cases(k: usize, seed: u64) -> Vec<Case> {
+    let mut rng = ftc_design::sim::Rng::new(seed);
+    (0..k)
+        .map(|_| {
+            let (n, d) = (rng.range(1000.0, 2000.0), rng.range(50.0, 210.0));
+            (n, d, Some((rng.range(0.0, 80.0), rng.range(20.0, 100.0))))
+        })
+        .collect()
 }
 
 /// The worst convergence time of a set of runs and how many exceed the target.
