@@ -115,6 +115,20 @@ fn converges_from_far_plant_starts() {
     }
 }
 
+/// Off the grid, a low-load start with the VGT open and the EGR part open (1009 rpm / 54 mg from
+/// (27.7, 67.5) %, the envelope example's `--random 200 --seed 31`): the air-priority hold must
+/// last while the VGT closes, then the loop converges like the open-loop bound (1.96 s,
+/// `examples/min_time.rs`). With the hold ended by its stall clock at 0.5 s, before the VGT had
+/// closed, the EGR was open during the spin-up: 3.72 s (CESTA_L2), 4.21 s (VGSTA).
+#[test]
+fn converges_at_low_load_from_an_open_vgt() {
+    for alg in ALGS {
+        let tr = constant(alg, (1009.0, 54.1), Some((27.7, 67.5)), true, Faults::default());
+        let c = convergence_time(&tr, 0.01, 0.05);
+        assert!(c <= 2.5, "{alg:?}: {c:.2} s");
+    }
+}
+
 /// Limits of [`converges_from_far_plant_starts`] [s]. Before the boost floor and the turbo-speed
 /// correction (docs/controller.md#boost-floor) the worst cases on the envelope example's grid
 /// were 4.87 s bumpless and 4.66 s from the default start (CESTA_L2 at 1000 rpm / 50 mg from

@@ -76,6 +76,12 @@ pub(super) struct AirHold {
     pub w_land: f64,
 }
 
+/// The time the VGT command needs from its start position to its closed limit at its slew
+/// limit, (u_vgt_start − u_vgt_min)/rate_vgt [s] (0 without a slew limit).
+pub(super) fn vgt_travel(p: &Params) -> f64 {
+    if p.rate_vgt > 0.0 { (p.u_vgt_start - p.u_vgt_min).max(0.0) / p.rate_vgt } else { 0.0 }
+}
+
 /// The lowest factor of the W_c^d lowering after an air-priority hold.
 pub(super) const AIR_K_MIN: f64 = 0.5;
 
@@ -84,7 +90,8 @@ impl AirHold {
     /// unfiltered set-point). The first sample (`first`) arms the hold if `arm` and `d` >
     /// `air_on` (> 0); a set-point step (`step`) ends it. A hold ends once `air_ok` (enough
     /// fresh air), once `d` < `air_off`, once `d` has not fallen by `air_rate`·(time since its
-    /// last minimum) for `air_stall`, or after `air_max`, and stays ended until the next step,
+    /// last minimum) for `air_stall` (counted from [`vgt_travel`] after the start at the
+    /// earliest), or after `air_max`, and stays ended until the next step,
     /// so that it cannot lock (every equilibrium stalls the lag) nor alternate with the law.
     /// The release starts the landing, which ends (latched as well) once `d` < `air_off`, after
     /// `air_max` or at a step.
@@ -100,7 +107,12 @@ impl AirHold {
                 self.d_min = d;
                 self.t_min = t;
             }
-            if air_ok || d < p.air_off || t - self.t_min >= p.air_stall || t - self.t_arm >= p.air_max {
+            // The stall clock runs from the lag's last minimum, but not before the VGT command
+            // could have travelled from its start to its closed limit at its slew rate: while
+            // the VGT still closes, the turbine power is still rising, and a lag that has not
+            // fallen yet is no stall (a hold ended then left the EGR open during the spin-up).
+            let stall_from = self.t_min.max(self.t_arm + vgt_travel(p));
+            if air_ok || d < p.air_off || t - stall_from >= p.air_stall || t - self.t_arm >= p.air_max {
                 self.active = false;
                 self.landing = true;
                 self.t_rel = t;
@@ -278,6 +290,31 @@ mod tests {
             c.step(t, &y);
         }
         assert!(released, "the hold did not end");
+    }
+
+    /// The stall release waits for the VGT's travel: from a start with the VGT open (100 %, 0.8 s
+    /// to its closed limit at 100 %/s) a lag that has not fallen yet is not a stall before
+    /// 0.8 s + air_stall; with the VGT starting at its closed limit it is one after air_stall.
+    /// (Released at air_stall from the open VGT, the hold at 1009 rpm / 54 mg from (27.7, 67.5) %
+    /// left the EGR open during the spin-up: 3.72 s instead of 1.95 s, CESTA_L2.)
+    #[test]
+    fn air_hold_stall_waits_for_the_vgt_travel() {
+        let h = Params::default().sample_period;
+        for (u_vgt_start, wait) in [(100.0, 0.8), (20.0, 0.0)] {
+            let p = Params { u_vgt_start, ..Params::default() };
+            assert!((vgt_travel(&p) - wait).abs() < 1e-12, "travel {}", vgt_travel(&p));
+            let mut a = AirHold::default();
+            a.update(&p, 0.0, 0.3, false, true, true, true);
+            let mut k = 0;
+            while a.active && k < 1000 {
+                k += 1;
+                a.update(&p, k as f64 * h, 0.3, false, false, true, false);
+            }
+            let t = k as f64 * h;
+            assert!((t - wait - p.air_stall).abs() < 1.5 * h, "start {u_vgt_start} %: released at {t} s");
+        }
+        // Without a slew limit there is no travel time.
+        assert_eq!(vgt_travel(&Params { u_vgt_start: 100.0, rate_vgt: 0.0, ..Params::default() }), 0.0);
     }
 
     /// The air-priority hold: armed only at the first sample with a large lag and `arm`; it ends
