@@ -26,6 +26,29 @@ pub struct LawEstimate {
     pub b: [f64; 3],
     /// The model's rates at the last command (the prediction over the next sample) [unit/s].
     pub rate: [f64; 3],
+    /// The last conditioned measurements (for the noise estimate).
+    #[serde(default)]
+    pub y: [f64; 3],
+    /// The last unpredicted increments y_k − y_{k−1} − h·(f + b̂) [unit].
+    #[serde(default)]
+    pub d: [f64; 3],
+    /// Mean product of consecutive unpredicted increments, −σ² of white measurement noise
+    /// (docs/controller.md#law-path-observer) [unit²].
+    #[serde(default)]
+    pub cov: [f64; 3],
+    /// Samples in `cov` (a running mean up to `NOISE_TAU`, then an exponential one).
+    #[serde(default)]
+    pub n: u32,
+}
+
+/// Averaging length of the noise estimate [s].
+pub const NOISE_TAU: f64 = 1.0;
+
+/// The noise σ measured by the mean product `cov` of consecutive unpredicted increments
+/// (docs/controller.md#law-path-observer): for white noise v, E[(v_k − v_{k−1})(v_{k−1} − v_{k−2})]
+/// = −σ², while a smooth model error gives a positive product; σ = √max(0, −cov).
+pub fn noise_sigma(cov: f64) -> f64 {
+    (-cov).max(0.0).sqrt()
 }
 
 /// The steady-state gains (α, β) of the α–β filter for the tracking index λ = σ_a h² / σ_v
@@ -49,16 +72,31 @@ impl LawEstimate {
         let h = p.sample_period;
         let y = [op.p_im, op.p_em, op.W_c];
         if !self.primed {
-            *self = LawEstimate { primed: true, x: y, b: [0.0; 3], rate: [0.0; 3] };
+            *self = LawEstimate { primed: true, x: y, y, ..LawEstimate::default() };
         } else {
+            // Running mean of the first samples, then exponential over `NOISE_TAU`.
+            let n_max = (NOISE_TAU / h).round().clamp(1.0, 1e6) as u32 + 1;
+            self.n = self.n.saturating_add(1).min(n_max);
+            let w = 1.0 / f64::from(self.n.saturating_sub(1).max(1));
             for i in 0..3 {
-                let (al, be) = alpha_beta(p.obs_sigma[i], p.obs_accel[i], h);
+                let pred = self.x[i] + h * (self.rate[i] + self.b[i]);
+                // The unpredicted increment: the noise's increment plus h times the model error;
+                // bounded by the measurement (as is `cov` by its square, re-checked on a restore).
+                let d = (y[i] - self.y[i] - h * (self.rate[i] + self.b[i])).clamp(-y[i], y[i]);
+                if d.is_finite() && self.n > 1 {
+                    let c = d * self.d[i];
+                    self.cov[i] = (self.cov[i] + w * (c - self.cov[i])).clamp(-y[i] * y[i], y[i] * y[i]);
+                }
+                self.d[i] = if d.is_finite() { d } else { 0.0 };
+                self.y[i] = y[i];
+                // The filter is set for the noise measured, up to `obs_sigma`.
+                let sigma = noise_sigma(self.cov[i]).min(p.obs_sigma[i]);
+                let (al, be) = alpha_beta(sigma, p.obs_accel[i], h);
                 if al >= 1.0 {
                     self.x[i] = y[i];
                     self.b[i] = 0.0;
                     continue;
                 }
-                let pred = self.x[i] + h * (self.rate[i] + self.b[i]);
                 let e = y[i] - pred;
                 // The estimate stays inside the measurement clamp and within a factor of two of
                 // the measurement; the bias rate is bounded by the estimate per 0.1 s (a state
@@ -81,7 +119,16 @@ impl LawEstimate {
 
     /// `Err` if a value of the state is not finite.
     pub fn check_finite(&self) -> Result<(), String> {
-        if !self.x.iter().chain(&self.b).chain(&self.rate).all(|v| v.is_finite()) {
+        if !self
+            .x
+            .iter()
+            .chain(&self.b)
+            .chain(&self.rate)
+            .chain(&self.y)
+            .chain(&self.d)
+            .chain(&self.cov)
+            .all(|v| v.is_finite())
+        {
             return Err(format!("law-path observer state {self:?} is not finite"));
         }
         Ok(())
@@ -95,6 +142,13 @@ impl LawEstimate {
         }
         if self.primed && !self.x.iter().all(|&v| v > 0.0) {
             return Err(format!("law-path observer estimates {:?} are not positive", self.x));
+        }
+        let inside = |(i, &y): (usize, &f64)| y > 0.0 && self.d[i].abs() <= y && self.cov[i].abs() <= y * y;
+        if self.primed && !self.y.iter().enumerate().all(inside) {
+            return Err(format!(
+                "law-path observer noise state {:?} / {:?} at {:?} out of range",
+                self.d, self.cov, self.y
+            ));
         }
         if !self.x.iter().zip(&self.b).all(|(&x, b)| b.abs() <= bias_max(x.max(0.0))) {
             return Err(format!("law-path observer bias rates {:?} exceed their bound", self.b));
@@ -147,5 +201,72 @@ mod tests {
         for (a, b, l) in [(a1, b1, 1.0 * 1e-4 / 0.002), (a2, b2, 10.0 * 1e-4 / 0.002)] {
             assert!((b * b / (1.0 - a) - l * l).abs() < 1e-9 * l * l, "{a} {b}");
         }
+    }
+
+    /// Gaussian samples from a fixed-seed xorshift generator (Box–Muller), for the noise tests.
+    fn gauss(state: &mut u64) -> f64 {
+        let mut uniform = || {
+            *state ^= *state << 13;
+            *state ^= *state >> 7;
+            *state ^= *state << 17;
+            ((*state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        let (u1, u2) = (uniform(), uniform());
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+
+    /// The observer of `steps` samples of the signals `y(k)` (the model's rate 0) with the
+    /// issue's noise as `obs_sigma`; returns the last state.
+    fn run(steps: usize, y: impl Fn(usize) -> [f64; 3]) -> LawEstimate {
+        let p = Params { obs_sigma: [500.0, 1000.0, 0.002], ..Params::default() };
+        let mut e = LawEstimate::default();
+        for k in 0..steps {
+            let [p_im, p_em, w_c] = y(k);
+            e.update(&p, &Operating { p_im, p_em, W_c: w_c, ..Operating::default() }, [1.0e5, 1.0e5, 1e-3]);
+        }
+        e
+    }
+
+    /// The noise estimate (mean product of consecutive unpredicted increments) measures the σ of
+    /// white noise within 20 % after 5 s, and is 0 for a noise-free signal that moves smoothly
+    /// (a ramp and a sine away from the model's rate), so that the observer then passes the
+    /// measurement through (x̂ = y, b̂ = 0); noise larger than `obs_sigma` is filtered as
+    /// `obs_sigma`.
+    #[test]
+    fn noise_is_measured_and_a_smooth_signal_is_not_filtered() {
+        let mut st = 0x2545_f491_4f6c_dd1d_u64;
+        let sig = [300.0, 1000.0, 0.002];
+        let noise: Vec<[f64; 3]> = (0..500).map(|_| [0; 3].map(|_| gauss(&mut st))).collect();
+        let e = run(500, |k| [1.5e5 + sig[0] * noise[k][0], 2.0e5 + sig[1] * noise[k][1], 0.1 + sig[2] * noise[k][2]]);
+        for (c, sg) in e.cov.iter().zip(sig) {
+            let s = noise_sigma(*c);
+            assert!((s - sg).abs() <= 0.2 * sg, "σ {s} vs {sg}");
+        }
+        let smooth = |k: usize| {
+            let t = k as f64 * 0.01;
+            [1.5e5 + 2e4 * t, 2.0e5 + 3e4 * (2.0 * t).sin(), 0.1 + 0.05 * (3.0 * t).sin()]
+        };
+        let e = run(500, smooth);
+        assert!(e.cov.iter().all(|c| noise_sigma(*c) == 0.0), "{:?}", e.cov);
+        assert_eq!(e.x, smooth(499));
+        assert_eq!(e.b, [0.0; 3]);
+        assert!(e.check(true).is_ok());
+    }
+
+    /// A restored state whose noise estimate is out of its bounds (more than the squared
+    /// measurement, an increment larger than the measurement, not finite) is rejected.
+    #[test]
+    fn a_restored_noise_state_out_of_range_is_rejected() {
+        let e = run(50, |_| [1.5e5, 2.0e5, 0.1]);
+        assert!(e.check(true).is_ok());
+        let bad = |f: &dyn Fn(&mut LawEstimate)| {
+            let mut x = e;
+            f(&mut x);
+            x.check(true).is_err()
+        };
+        assert!(bad(&|x| x.cov[2] = -0.02));
+        assert!(bad(&|x| x.d[0] = 2.0e5));
+        assert!(bad(&|x| x.cov[1] = f64::NAN));
+        assert!(bad(&|x| x.y[1] = 0.0));
     }
 }
