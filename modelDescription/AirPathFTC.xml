@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{ecc5eab0-f198-9e9e-381c-f1fa739d7b8b}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AirPathFTC" guid="{e6c1e807-bf0d-3333-3eba-91ed25f14b01}" description="Sliding-mode FDI/FTC controller of the EGR/VGT diesel air path (STA, VGSTA, CESTA, ISM with adaptive fault estimation, leak detection, directional anti-windup), sampled at sample_period" author="diesel-airpath-ftc contributors" version="0.1.0" license="LGPL-3.0-or-later" generationTool="fmi2-rs 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AirPathFTC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -435,14 +435,14 @@
     <ScalarVariable name="air_handover" valueReference="398" description="Air priority: the W_c reference follows the measured W_c during the hold (bumpless release)" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="obs_sigma[1]" valueReference="339" description="Law-path observer: measurement noise sigma of p_im (0 = unfiltered)" causality="parameter" variability="fixed">
-      <Real unit="Pa" displayUnit="bar" min="0" max="1000000" start="0"/>
+    <ScalarVariable name="obs_sigma[1]" valueReference="339" description="Law-path observer: largest measurement noise sigma (the gains follow the measured noise up to it) of p_im (0 = unfiltered)" causality="parameter" variability="fixed">
+      <Real unit="Pa" displayUnit="bar" min="0" max="1000000" start="500"/>
     </ScalarVariable>
-    <ScalarVariable name="obs_sigma[2]" valueReference="368" description="Law-path observer: measurement noise sigma of p_em (0 = unfiltered)" causality="parameter" variability="fixed">
-      <Real unit="Pa" displayUnit="bar" min="0" max="1000000" start="0"/>
+    <ScalarVariable name="obs_sigma[2]" valueReference="368" description="Law-path observer: largest measurement noise sigma (the gains follow the measured noise up to it) of p_em (0 = unfiltered)" causality="parameter" variability="fixed">
+      <Real unit="Pa" displayUnit="bar" min="0" max="1000000" start="1000"/>
     </ScalarVariable>
-    <ScalarVariable name="obs_sigma[3]" valueReference="369" description="Law-path observer: measurement noise sigma of W_c (0 = unfiltered)" causality="parameter" variability="fixed">
-      <Real unit="kg/s" displayUnit="g/s" min="0" max="1000000" start="0"/>
+    <ScalarVariable name="obs_sigma[3]" valueReference="369" description="Law-path observer: largest measurement noise sigma (the gains follow the measured noise up to it) of W_c (0 = unfiltered)" causality="parameter" variability="fixed">
+      <Real unit="kg/s" displayUnit="g/s" min="0" max="1000000" start="0.002"/>
     </ScalarVariable>
     <ScalarVariable name="obs_accel[1]" valueReference="384" description="Law-path observer: rate of change of the model error of p_im" causality="parameter" variability="fixed">
       <Real unit="Pa/s2" min="1e-9" max="1000000000000" start="3000"/>
@@ -451,7 +451,7 @@
       <Real unit="Pa/s2" min="1e-9" max="1000000000000" start="100000"/>
     </ScalarVariable>
     <ScalarVariable name="obs_accel[3]" valueReference="386" description="Law-path observer: rate of change of the model error of W_c" causality="parameter" variability="fixed">
-      <Real unit="kg/s3" min="1e-9" max="1000000000000" start="0.04"/>
+      <Real unit="kg/s3" min="1e-9" max="1000000000000" start="0.1"/>
     </ScalarVariable>
     <ScalarVariable name="diag_tau" valueReference="370" description="Diagnosis residual filter time constant (docs/diagnosis.md)" causality="parameter" variability="fixed">
       <Real unit="s" min="0.02" max="2" start="0.2"/>

@@ -147,9 +147,10 @@ fn active_schemes_vary_no_more_than_sta_in_f2_and_f4() {
     }
 }
 
-/// With the law-path observer on (docs/controller.md#law-path-observer), STA's commands lose
-/// their noise and F4 compares the leak responses. Before Δ̂_vgt held under a confirmed leak,
-/// ISM_ADAPTIVE's u_vgt varied 0.678 %/s against STA's 0.667 %/s
+/// F4 with the law-path observer's settings of the noise (docs/controller.md#law-path-observer).
+/// The run has no sensor noise, so the observer measures none and passes the measurements
+/// through. With the fixed gains of session 8 it filtered noise-free data too, and before Δ̂_vgt
+/// held under a confirmed leak ISM_ADAPTIVE's u_vgt varied 0.678 %/s against STA's 0.667 %/s
 /// (docs/controller.md#law-path-observer-and-the-diagnosis).
 #[test]
 fn active_schemes_vary_no_more_than_sta_in_f4_with_the_observer() {

@@ -244,18 +244,17 @@ fmi2::parameters! {
         /// Air priority: the W_c reference follows the measured W_c during the hold [-].
         air_handover: bool = true, "Air priority: the W_c reference follows the measured W_c during the hold (bumpless release)" =>
             flag 398 "air_handover" [air_handover] () "";
-        /// Law-path observer (docs/controller.md#law-path-observer): the measurement noise σ
-        /// of p_im [Pa], p_em [Pa], W_c [kg/s] (white, per sample); 0 = that signal unfiltered.
-        /// Off by default: with the noise (500 Pa, 1000 Pa, 0.002 kg/s) it removes the
-        /// noise from the commands, and with it the command motion the diagnosis's stuck-valve
-        /// and isolation tests relied on (docs/controller.md#law-path-observer).
-        obs_sigma: [f64; 3] = [0.0, 0.0, 0.0], "Law-path observer: measurement noise sigma of" =>
+        /// Law-path observer (docs/controller.md#law-path-observer): the largest measurement
+        /// noise σ of p_im [Pa], p_em [Pa], W_c [kg/s] (white, per sample) it filters; the
+        /// gains follow the noise it measures, up to this σ (none measured: the measurement
+        /// itself); 0 = that signal unfiltered. Default: the sensor noise.
+        obs_sigma: [f64; 3] = [500.0, 1000.0, 0.002], "Law-path observer: largest measurement noise sigma (the gains follow the measured noise up to it) of" =>
             real 339 "obs_sigma[1]" [obs_sigma[0]] (Some("Pa"), range::OBS_SIGMA) " p_im (0 = unfiltered)",
             real 368 "obs_sigma[2]" [obs_sigma[1]] (Some("Pa"), range::OBS_SIGMA) " p_em (0 = unfiltered)",
             real 369 "obs_sigma[3]" [obs_sigma[2]] (Some("kg/s"), range::OBS_SIGMA) " W_c (0 = unfiltered)";
         /// Law-path observer: the rate of change of the model error of p_im [Pa/s²], p_em
         /// [Pa/s²], W_c [kg/s³] (the process noise of the bias-rate state).
-        obs_accel: [f64; 3] = [3e3, 1e5, 0.04], "Law-path observer: rate of change of the model error of" =>
+        obs_accel: [f64; 3] = [3e3, 1e5, 0.1], "Law-path observer: rate of change of the model error of" =>
             real 384 "obs_accel[1]" [obs_accel[0]] (Some("Pa/s2"), range::OBS_ACCEL) " p_im",
             real 385 "obs_accel[2]" [obs_accel[1]] (Some("Pa/s2"), range::OBS_ACCEL) " p_em",
             real 386 "obs_accel[3]" [obs_accel[2]] (Some("kg/s3"), range::OBS_ACCEL) " W_c";
@@ -379,10 +378,10 @@ pub mod range {
     pub const TURBO_K: Range = (0.0, 5.0);
     /// `turbo_max`.
     pub const TURBO_MAX: Range = (0.0, 0.5);
-    /// Law-path observer noise σ (p_im, p_em [Pa], W_c [kg/s]; 0 = off, the 500, 1000,
-    /// 0.002 to turn it on).
+    /// Law-path observer: largest noise σ filtered (p_im, p_em [Pa], W_c [kg/s]; 0 = off;
+    /// default the 500, 1000, 0.002).
     pub const OBS_SIGMA: Range = (0.0, 1e6);
-    /// Law-path observer model-error rate (3e3, 1e5 Pa/s², 0.04 kg/s³).
+    /// Law-path observer model-error rate (3e3, 1e5 Pa/s², 0.1 kg/s³).
     pub const OBS_ACCEL: Range = (1e-9, 1e12);
     /// Diagnosis residual filter time constant [s] (0.2): at least two samples of 10 ms,
     /// at most what still meets a 2 s detection.
