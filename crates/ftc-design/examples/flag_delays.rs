@@ -5,13 +5,16 @@
 //! Without a set-point step (default) or with the benchmark's u_δ step 1 s after the onset
 //! (`-- step`).
 //!
-//! `cargo run --release -p ftc-design --example flag_delays [-- step]`
+//! `cargo run --release -p ftc-design --example flag_delays [-- step] [--set name=value]`
 use ftc::diagnosis::Class;
 use ftc::{Algorithm, Params};
+use ftc_design::cli::with_overrides;
 use ftc_design::diag_bench::faults;
 use ftc_design::sim::{Drive, FastCycle, Noise, RunConfig, Segment, run_cfg};
 fn main() {
-    let step = std::env::args().any(|a| a == "step");
+    let args: Vec<String> = std::env::args().collect();
+    let step = args.iter().any(|a| a == "step");
+    let base = with_overrides(Params::default(), &args).unwrap_or_else(|e| panic!("{e}"));
     let mut seed = 9000u64;
     for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE, Algorithm::CESTA, Algorithm::VGSTA, Algorithm::STA] {
         let (mut n_any, mut n_end, mut n_runs, mut delays, mut iso) = (0, 0, 0, vec![], 0);
@@ -35,7 +38,7 @@ fn main() {
                         faults: faults(Class::EGR_FLOW, mag, t0),
                         ..RunConfig::thesis(t0 + 10.0)
                     };
-                    let tr = run_cfg(&Params { algorithm: alg, ..Params::default() }, &cfg).unwrap();
+                    let tr = run_cfg(&Params { algorithm: alg, ..base.clone() }, &cfg).unwrap();
                     n_runs += 1;
                     if let Some(s) = tr.iter().find(|s| s.t >= t0 && s.flags[0]) {
                         n_any += 1;
