@@ -67,6 +67,20 @@ fn f2_vgt_fault_flagged_within_3_s_by_every_algorithm() {
     }
 }
 
+/// F3's EGR flow fault (+15 % at 45 s, at a constant point, 1200 rpm / 100 mg) is flagged within
+/// 3 s by every algorithm. STA, VGSTA and ISM flag it only through the diagnosis's isolation,
+/// and the flow-gain and leak models of the EGR path are told apart only by a change of the
+/// valve flow (docs/diagnosis.md#isolability): with the fixed 3 % doublets of the active test
+/// they were not until the next set-point step (15.1 s); with the doublet sized by the
+/// information still missing (docs/diagnosis.md#active-test) they are within 1.9 s.
+#[test]
+fn f3_egr_fault_flagged_within_3_s_by_every_algorithm() {
+    for alg in Algorithm::ALL {
+        let m = go(alg, "F3");
+        assert!(m.delay[0] <= 3.0, "{alg:?} F3: EGR detection delay {} s", m.delay[0]);
+    }
+}
+
 #[test]
 fn f4_leak_is_flagged_as_a_leak() {
     for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE, Algorithm::STA] {

@@ -150,6 +150,17 @@ impl PathTest {
         (0..m).filter(|j| *j != i && c[*j]).all(|j| (s[j] - s[i]) * n_ind >= t.flag_lr)
     }
 
+    /// The likelihood ratio by which the best model leads the next one, the statistic of
+    /// [`PathTest::decide`] (0 without data or with a single model): what the active test still
+    /// has to supply is `fit_lr` minus it (docs/diagnosis.md#active-test).
+    pub(crate) fn lr_lead(&self, t: &Tuning, s: &[f64; 3], m: usize, h: f64) -> f64 {
+        let sb = s[..m].iter().copied().fold(f64::INFINITY, f64::min);
+        let second = s[..m].iter().copied().filter(|v| *v > sb).fold(f64::INFINITY, f64::min);
+        let n_ind = f64::from(self.n) * h / (2.0 * t.tau) / lr_noise(t, sb);
+        let lead = (second - sb) * n_ind;
+        if lead.is_finite() { lead.max(0.0) } else { 0.0 }
+    }
+
     /// The model that is accepted (score ≤ [`PathTest::accept_limit`]) and better than every
     /// other one by a likelihood ratio of at least `fit_lr`: (SSR_other − SSR_best)/σ² divided
     /// by the 2τ/h samples that the residual filter correlates (one independent sample each).

@@ -15,12 +15,11 @@
 //! only while UNKNOWN, at most two doublets per episode; on the EGR path the doublet is widened
 //! (up to 8 %, shifted into the range) where the valve's area function is flat, so that f_egr
 //! changes by at least 4 % between its halves (`area_change`: a valve stuck far from the 80 %
-//! limit, whose command sits at the limit, is told from a flow-gain fault). Sizing the amplitude
-//! by information
-//! (`info` > 0, `sized_amplitude`: the smallest amplitude in [`amp`, `amp_max`] that moves the
-//! path residual by `info`·σ, shifted into the command range at a limit) isolated more runs
-//! and the leak faster in the benchmark but worsened the thesis closed loop (CESTA_L2 under F1),
-//! so it stays off. A VGT test of a resting actuator (the
+//! limit, whose command sits at the limit, is told from a flow-gain fault), and sized by the
+//! information still missing (`info`, EGR path only, [`information_target`]): each doublet is
+//! the smallest amplitude in [`amp`, `amp_max`] whose expected likelihood-ratio gain covers
+//! what the decision still lacks, so that a path whose data already nearly decide gets the
+//! 3 % doublet and one without evidence a larger one. A VGT test of a resting actuator (the
 //! `still` trigger), large enough to show a stuck VGT (≈ 5 %), drove the x_egr error to 0.16
 //! under PI in fault-free runs, so it stays off; the UNKNOWN-only test never runs without an
 //! alarm.
@@ -33,22 +32,41 @@ fn shift(a: f64, pos: f64, range: [f64; 2]) -> f64 {
     if c.is_finite() { c.clamp(-a, a) } else { 0.0 }
 }
 
+/// The change of the path residual [kg/s] that a doublet of path `k` must cause to supply the
+/// likelihood ratio the decision still lacks, `deficit` = `fit_lr` − the best model's current
+/// lead (docs/diagnosis.md#active-test), times the margin `info`: each half of duration T moves
+/// the flow-gain model's prediction by ±δ from the leak model's constant, which adds
+/// 2(T/h)·δ²/σ² to the difference of the fit errors over both halves; the decision's ratio
+/// counts one independent sample per 2τ/h (docs/diagnosis.md#isolation-logic), so the doublet
+/// gains (T/τ)·(δ/σ)², and δ = σ·√(deficit·τ/T). NaN without sizing by information on that path
+/// or with a non-finite input; 0 once nothing is missing.
+pub fn information_target(t: &ProbeTuning, k: usize, deficit: f64, sigma: f64, tau: f64) -> f64 {
+    let m = t.info[k.min(1)];
+    if m <= 0.0 || !(deficit.is_finite() && sigma.is_finite() && tau.is_finite()) || t.half <= 0.0 {
+        return f64::NAN;
+    }
+    m * sigma * (deficit.max(0.0) * tau / t.half).sqrt()
+}
+
 /// The smallest doublet amplitude [%] in [`amp`, `amp_max`] (steps of 0.25 %) whose halves'
 /// mean area differs, at the acting position `pos` of path `k` (0 EGR, 1 VGT), (i) by at least
 /// `area_change` relative to f(pos) (E2 for the EGR valve, V6 for the VGT): a doublet at a flat
 /// part of the area function (the EGR valve at its vertex, 80 %) is widened until the nominal
-/// flow really changes; and (ii) with `info` > 0, so that it changes the residual `r` by `info`
-/// × `sigma`. A flow-gain fault gives r = Δ·W_nom with W_nom = f(u)·g (E5; V7), so the doublet,
-/// shifted into the range, changes it by r·(f(u + A + c) − f(u − A + c))/(2 f(u)); a leak's and
-/// a stuck valve's residual are told from the flow-gain model by the same change of W_nom
-/// (docs/diagnosis.md#isolability). `amp_max` if none does; NaN without sizing (`info` ≤ 0 and
-/// `area_change` ≤ 0) or with a non-finite input.
-pub fn sized_amplitude(plant: &airpath::Params, t: &ProbeTuning, k: usize, pos: f64, r: f64, sigma: f64) -> f64 {
-    let by_info = t.info > 0.0;
+/// flow really changes; and (ii) with `info` > 0 on the path, so that it changes the residual `r`
+/// by `target` ([`information_target`]). A flow-gain fault gives r = Δ·W_nom with W_nom = f(u)·g
+/// (E5; V7), so the doublet, shifted into the range, changes it by
+/// r·(f(u + A + c) − f(u − A + c))/(2 f(u)); a leak's and a stuck valve's residual are told from
+/// the flow-gain model by the same change of W_nom (docs/diagnosis.md#isolability). `amp_max` if
+/// none does; NaN without sizing (`info` ≤ 0 and `area_change` ≤ 0 on the path) or with a
+/// non-finite position.
+pub fn sized_amplitude(plant: &airpath::Params, t: &ProbeTuning, k: usize, pos: f64, r: f64, target: f64) -> f64 {
+    let k = k.min(1);
     let by_area = t.area_change[k] > 0.0;
-    if !(by_info || by_area) || !pos.is_finite() || (by_info && !(r.is_finite() && sigma.is_finite())) {
+    if !(t.info[k] > 0.0 || by_area) || !pos.is_finite() {
         return f64::NAN;
     }
+    // Nothing missing (or no usable residual): the information does not ask for more.
+    let by_info = t.info[k] > 0.0 && r.is_finite() && target.is_finite() && target > 0.0;
     let f = |u: f64| if k == 0 { super::residuals::f_egr(plant, u) } else { super::residuals::f_vgt(plant, u) };
     let (lo, hi) = (t.amp[k], t.amp_max[k].max(t.amp[k]));
     let f0 = f(pos).max(1e-9);
@@ -57,7 +75,7 @@ pub fn sized_amplitude(plant: &airpath::Params, t: &ProbeTuning, k: usize, pos: 
         let a = (lo + 0.25 * f64::from(i)).min(hi);
         let c = shift(a, pos, t.range[k]);
         let rel = (f(pos + a + c) - f(pos - a + c)).abs() / f0;
-        let info_ok = !by_info || r.abs() * rel / 2.0 >= t.info * sigma;
+        let info_ok = !by_info || r.abs() * rel / 2.0 >= target;
         let area_ok = !by_area || rel >= t.area_change[k];
         if info_ok && area_ok {
             return a;
@@ -81,10 +99,11 @@ pub struct ProbeTuning {
     /// Most doublets per path and episode (the command settles afterwards even if the path
     /// stays UNKNOWN at a constant operating point).
     pub max_tests: u32,
-    /// Sizing by information (0: the fixed amplitude `amp`): the amplitude is chosen at the start
-    /// of each doublet so that it changes the path residual by `info` × σ of the fit
-    /// (docs/diagnosis.md#active-test), within [`amp`, `amp_max`].
-    pub info: f64,
+    /// Sizing by the information still missing, per path (0: off): at the start of each doublet
+    /// the amplitude is chosen so that its expected likelihood-ratio gain covers what the
+    /// decision still lacks, with this margin on the residual change ([`information_target`],
+    /// docs/diagnosis.md#active-test), within [`amp`, `amp_max`].
+    pub info: [f64; 2],
     /// Sizing by the valve's area function (0: off): the least relative change of f (E2, V6)
     /// between the doublet's halves, per path; a doublet sized this way is shifted into the
     /// range at a limit.
@@ -100,8 +119,8 @@ pub struct ProbeTuning {
 
 impl ProbeTuning {
     /// The defaults (measured: docs/diagnosis.md#active-test): EGR and VGT 3 %, 1 s halves,
-    /// 1 s pause, no test of a resting actuator, no sizing by information (its bounds 3–8 %
-    /// and 2σ are the measured variant), the EGR doublet widened to a 4 % change of f_egr
+    /// 1 s pause, no test of a resting actuator, the EGR doublet sized by the information still
+    /// missing (margin 1, within 3–8 %; not on the VGT path) and widened to a 4 % change of f_egr
     /// (within 3–8 %); `range` is replaced by the controller's command limits
     /// (`Params::diag_tuning`).
     pub const DEFAULT: ProbeTuning = ProbeTuning {
@@ -110,7 +129,7 @@ impl ProbeTuning {
         pause: 1.0,
         still: [f64::INFINITY; 2],
         max_tests: 2,
-        info: 0.0,
+        info: [1.0, 0.0],
         area_change: [0.04, 0.0],
         sized_from: 1,
         amp_max: [8.0, 8.0],
@@ -126,7 +145,7 @@ impl ProbeTuning {
     /// Whether the doublets of path `k` are sized (by information or by the area change) and
     /// shifted into the range.
     pub fn sized(&self, k: usize) -> bool {
-        self.info > 0.0 || self.area_change[k] > 0.0
+        self.info[k.min(1)] > 0.0 || self.area_change[k.min(1)] > 0.0
     }
 }
 
@@ -218,8 +237,8 @@ impl Probe {
 
     /// One sample: `pos` the acting positions (replicas), `unknown` whether a path is detected
     /// but not isolated, `allowed` whether a path may be probed at all, `want(k)` the amplitude
-    /// that sizing by information asks for on path `k` (evaluated when a doublet starts, used
-    /// with `info` > 0; NaN: `amp`). Sets the offsets of the next sample.
+    /// that sizing asks for on path `k` (evaluated when a doublet starts, used where the path
+    /// is sized; NaN: `amp`). Sets the offsets of the next sample.
     pub fn update(
         &mut self,
         t: &ProbeTuning,
@@ -369,31 +388,47 @@ mod tests {
 
     /// Sizing by information: a small residual asks for a larger doublet than a large one,
     /// within [amp, amp_max]; the chosen amplitude meets the target where it can; off without
-    /// `info`; a doublet at a range limit is shifted into the range (+2A, then 0).
+    /// `info` on the path; the target is the residual change whose likelihood-ratio gain
+    /// (T/τ)(δ/σ)² covers the deficit, and 0 (the fixed amplitude) once nothing is missing; a
+    /// doublet at a range limit is shifted into the range (+2A, then 0).
     #[test]
     fn doublet_sized_by_information_and_shifted_into_the_range() {
         let plant = airpath::Params::default();
         let t = ProbeTuning {
-            info: 2.0,
+            info: [1.0, 1.0],
             area_change: [0.0; 2],
             amp_max: [8.0, 8.0],
             range: [[0.0, 80.0], [20.0, 100.0]],
             ..ProbeTuning::DEFAULT
         };
-        let sigma = 0.0008;
-        let small = sized_amplitude(&plant, &t, 0, 30.0, 0.004, sigma);
-        let large = sized_amplitude(&plant, &t, 0, 30.0, 0.04, sigma);
+        let (sigma, tau) = (0.0008, 0.2);
+        // A deficit of 20 with T = 1 s, τ = 0.2 s: δ = σ √(20 · 0.2) = 2σ.
+        let target = information_target(&t, 0, 20.0, sigma, tau);
+        assert!((target - 2.0 * sigma).abs() < 1e-15, "{target}");
+        let gain = t.half / tau * (target / sigma).powi(2);
+        assert!((gain - 20.0).abs() < 1e-9, "{gain}");
+        assert_eq!(information_target(&t, 0, -3.0, sigma, tau), 0.0, "nothing missing");
+        assert!(information_target(&ProbeTuning { info: [0.0, 1.0], ..t }, 0, 20.0, sigma, tau).is_nan());
+        assert!(information_target(&t, 0, f64::NAN, sigma, tau).is_nan());
+        let small = sized_amplitude(&plant, &t, 0, 30.0, 0.004, target);
+        let large = sized_amplitude(&plant, &t, 0, 30.0, 0.04, target);
         assert!(small > large && (3.0..=8.0).contains(&small) && (3.0..=8.0).contains(&large), "{small} {large}");
         let f = |u: f64| crate::diagnosis::residuals::f_egr(&plant, u);
         let change = |a: f64, r: f64| r * (f(30.0 + a) - f(30.0 - a)).abs() / (2.0 * f(30.0));
         if large > 3.0 {
-            assert!(change(large, 0.04) >= 2.0 * sigma && change(large - 0.25, 0.04) < 2.0 * sigma);
+            assert!(change(large, 0.04) >= target && change(large - 0.25, 0.04) < target);
         }
         if small < 8.0 {
-            assert!(change(small, 0.004) >= 2.0 * sigma);
+            assert!(change(small, 0.004) >= target);
         }
-        assert!(sized_amplitude(&plant, &ProbeTuning { info: 0.0, ..t }, 0, 30.0, 0.004, sigma).is_nan());
-        assert!(sized_amplitude(&plant, &t, 1, f64::NAN, 0.004, sigma).is_nan());
+        // Less missing, a smaller doublet; nothing missing, the fixed amplitude.
+        let more = sized_amplitude(&plant, &t, 0, 30.0, 0.02, target);
+        let less = sized_amplitude(&plant, &t, 0, 30.0, 0.02, information_target(&t, 0, 5.0, sigma, tau));
+        assert!(less < more && more < 8.0, "{less} {more}");
+        assert_eq!(sized_amplitude(&plant, &t, 0, 30.0, 0.004, 0.0), 3.0);
+        let off = ProbeTuning { info: [0.0; 2], ..t };
+        assert!(sized_amplitude(&plant, &off, 0, 30.0, 0.004, target).is_nan());
+        assert!(sized_amplitude(&plant, &t, 1, f64::NAN, 0.004, target).is_nan());
         // The VGT at its lower limit (20 %): the doublet is +2A, then 0, never below the range.
         let mut p = Probe::new([30.0, 20.0]);
         let mut offs = vec![];
