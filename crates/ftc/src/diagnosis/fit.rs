@@ -243,6 +243,38 @@ mod tests {
         assert_eq!(lr_noise(&Tuning { fit_lr_floor: 1.0, ..t }, 0.1), 1.0, "off");
     }
 
+    /// The lead of the best model is the decision's statistic: the decision is taken exactly once
+    /// the lead reaches `fit_lr` (the active test sizes its doublet for the rest), it grows with
+    /// the excitation and is 0 without data.
+    #[test]
+    fn lead_is_the_statistic_of_the_decision() {
+        let t = Tuning::default();
+        let (h, sigma) = (0.01, 0.0008);
+        let mut p = PathTest { chosen: -1, ..PathTest::default() };
+        let ex = [false; 3];
+        assert_eq!(p.lr_lead(&t, &p.scores(sigma, 3, ex), 3, h), 0.0);
+        let mut last = 0.0;
+        let mut decided_at_lead = None;
+        for k in 0..400 {
+            let phi = if (k / 50) % 2 == 1 { 0.11 } else { 0.10 };
+            let y = 0.1 * phi + if k % 2 == 0 { 2e-4 } else { -2e-4 };
+            p.n += 1;
+            p.fits[0].add(y, phi);
+            p.fits[1].add(y, 1.0);
+            p.fits[2].add(y + 0.004, 1.0);
+            let lead = p.lr_lead(&t, &p.scores(sigma, 3, ex), 3, h);
+            let d = p.decide(&t, sigma, 3, ex, h);
+            if f64::from(p.n) * h >= t.fit_min {
+                assert_eq!(d.is_some(), lead >= t.fit_lr, "k {k}: lead {lead}, decision {d:?}");
+            }
+            if d.is_some() && decided_at_lead.is_none() {
+                decided_at_lead = Some(lead);
+            }
+            last = lead;
+        }
+        assert!(decided_at_lead.is_some() && last >= t.fit_lr, "{last}");
+    }
+
     /// A large flow-gain fault whose residual carries a 3.5 % relative model error (transients,
     /// replica rounding): the flow model is far better than the leak model and is chosen; with
     /// the acceptance on the noise level σ alone (score ≈ 5 > 3) it was not, and the path stayed
