@@ -150,6 +150,17 @@ impl PathTest {
         (0..m).filter(|j| *j != i && c[*j]).all(|j| (s[j] - s[i]) * n_ind >= t.flag_lr)
     }
 
+    /// The likelihood ratio by which the best model leads the next one, the statistic of
+    /// [`PathTest::decide`] (0 without data or with a single model): what the active test still
+    /// has to supply is `fit_lr` minus it (docs/diagnosis.md#active-test).
+    pub(crate) fn lr_lead(&self, t: &Tuning, s: &[f64; 3], m: usize, h: f64) -> f64 {
+        let sb = s[..m].iter().copied().fold(f64::INFINITY, f64::min);
+        let second = s[..m].iter().copied().filter(|v| *v > sb).fold(f64::INFINITY, f64::min);
+        let n_ind = f64::from(self.n) * h / (2.0 * t.tau) / lr_noise(t, sb);
+        let lead = (second - sb) * n_ind;
+        if lead.is_finite() { lead.max(0.0) } else { 0.0 }
+    }
+
     /// The model that is accepted (score ≤ [`PathTest::accept_limit`]) and better than every
     /// other one by a likelihood ratio of at least `fit_lr`: (SSR_other − SSR_best)/σ² divided
     /// by the 2τ/h samples that the residual filter correlates (one independent sample each).
@@ -230,6 +241,38 @@ mod tests {
         assert_eq!(lr_noise(&t, 3.0), 1.0);
         assert_eq!(lr_noise(&t, f64::INFINITY), 1.0);
         assert_eq!(lr_noise(&Tuning { fit_lr_floor: 1.0, ..t }, 0.1), 1.0, "off");
+    }
+
+    /// The lead of the best model is the decision's statistic: the decision is taken exactly once
+    /// the lead reaches `fit_lr` (the active test sizes its doublet for the rest), it grows with
+    /// the excitation and is 0 without data.
+    #[test]
+    fn lead_is_the_statistic_of_the_decision() {
+        let t = Tuning::default();
+        let (h, sigma) = (0.01, 0.0008);
+        let mut p = PathTest { chosen: -1, ..PathTest::default() };
+        let ex = [false; 3];
+        assert_eq!(p.lr_lead(&t, &p.scores(sigma, 3, ex), 3, h), 0.0);
+        let mut last = 0.0;
+        let mut decided_at_lead = None;
+        for k in 0..400 {
+            let phi = if (k / 50) % 2 == 1 { 0.11 } else { 0.10 };
+            let y = 0.1 * phi + if k % 2 == 0 { 2e-4 } else { -2e-4 };
+            p.n += 1;
+            p.fits[0].add(y, phi);
+            p.fits[1].add(y, 1.0);
+            p.fits[2].add(y + 0.004, 1.0);
+            let lead = p.lr_lead(&t, &p.scores(sigma, 3, ex), 3, h);
+            let d = p.decide(&t, sigma, 3, ex, h);
+            if f64::from(p.n) * h >= t.fit_min {
+                assert_eq!(d.is_some(), lead >= t.fit_lr, "k {k}: lead {lead}, decision {d:?}");
+            }
+            if d.is_some() && decided_at_lead.is_none() {
+                decided_at_lead = Some(lead);
+            }
+            last = lead;
+        }
+        assert!(decided_at_lead.is_some() && last >= t.fit_lr, "{last}");
     }
 
     /// A large flow-gain fault whose residual carries a 3.5 % relative model error (transients,
