@@ -17,9 +17,9 @@
 //! changes by at least 4 % between its halves (`area_change`: a valve stuck far from the 80 %
 //! limit, whose command sits at the limit, is told from a flow-gain fault), and sized by the
 //! information still missing (`info`, EGR path only, [`information_target`]): each doublet is
-//! the smallest amplitude in [`amp`, `amp_max`] whose expected likelihood-ratio gain covers
-//! what the decision still lacks, so that a path whose data already nearly decide gets the
-//! 3 % doublet and one without evidence a larger one. A VGT test of a resting actuator (the
+//! the smallest amplitude in [`amp`, `info_max`] (5 %) whose expected likelihood-ratio gain
+//! covers what the decision still lacks, so that a path whose data already nearly decide gets
+//! the 3 % doublet and one without evidence a larger one. A VGT test of a resting actuator (the
 //! `still` trigger), large enough to show a stuck VGT (≈ 5 %), drove the x_egr error to 0.16
 //! under PI in fault-free runs, so it stays off; the UNKNOWN-only test never runs without an
 //! alarm.
@@ -75,7 +75,7 @@ pub fn sized_amplitude(plant: &airpath::Params, t: &ProbeTuning, k: usize, pos: 
         let a = (lo + 0.25 * f64::from(i)).min(hi);
         let c = shift(a, pos, t.range[k]);
         let rel = (f(pos + a + c) - f(pos - a + c)).abs() / f0;
-        let info_ok = !by_info || r.abs() * rel / 2.0 >= target;
+        let info_ok = !by_info || a >= t.info_max[k] || r.abs() * rel / 2.0 >= target;
         let area_ok = !by_area || rel >= t.area_change[k];
         if info_ok && area_ok {
             return a;
@@ -112,6 +112,10 @@ pub struct ProbeTuning {
     pub sized_from: u32,
     /// Largest amplitude of a sized doublet [%].
     pub amp_max: [f64; 2],
+    /// Largest amplitude the information sizing asks for [%] (within `amp_max`, which bounds the
+    /// widening by the area change): the law answers a larger doublet with a large command move
+    /// of its own (docs/diagnosis.md#active-test).
+    pub info_max: [f64; 2],
     /// Command ranges (EGR, VGT) [%]: a doublet that would leave the range is shifted into it
     /// (at a limit: +2A, then 0).
     pub range: [[f64; 2]; 2],
@@ -120,7 +124,7 @@ pub struct ProbeTuning {
 impl ProbeTuning {
     /// The defaults (measured: docs/diagnosis.md#active-test): EGR and VGT 3 %, 1 s halves,
     /// 1 s pause, no test of a resting actuator, the EGR doublet sized by the information still
-    /// missing (margin 1, within 3–8 %; not on the VGT path) and widened to a 4 % change of f_egr
+    /// missing (margin 1, within 3–5 %; not on the VGT path) and widened to a 4 % change of f_egr
     /// (within 3–8 %); `range` is replaced by the controller's command limits
     /// (`Params::diag_tuning`).
     pub const DEFAULT: ProbeTuning = ProbeTuning {
@@ -133,6 +137,7 @@ impl ProbeTuning {
         area_change: [0.04, 0.0],
         sized_from: 1,
         amp_max: [8.0, 8.0],
+        info_max: [5.0, 5.0],
         range: [[0.0, 100.0]; 2],
     };
 
@@ -398,6 +403,7 @@ mod tests {
             info: [1.0, 1.0],
             area_change: [0.0; 2],
             amp_max: [8.0, 8.0],
+            info_max: [8.0, 8.0],
             range: [[0.0, 80.0], [20.0, 100.0]],
             ..ProbeTuning::DEFAULT
         };
@@ -426,6 +432,10 @@ mod tests {
         let less = sized_amplitude(&plant, &t, 0, 30.0, 0.02, information_target(&t, 0, 5.0, sigma, tau));
         assert!(less < more && more < 8.0, "{less} {more}");
         assert_eq!(sized_amplitude(&plant, &t, 0, 30.0, 0.004, 0.0), 3.0);
+        // The information sizing asks for at most `info_max`.
+        let capped = ProbeTuning { info_max: [5.0, 5.0], ..t };
+        assert_eq!(sized_amplitude(&plant, &capped, 0, 30.0, 0.004, target), small.min(5.0));
+        assert_eq!(sized_amplitude(&plant, &capped, 0, 30.0, 0.04, target), large.min(5.0));
         let off = ProbeTuning { info: [0.0; 2], ..t };
         assert!(sized_amplitude(&plant, &off, 0, 30.0, 0.004, target).is_nan());
         assert!(sized_amplitude(&plant, &t, 1, f64::NAN, 0.004, target).is_nan());
