@@ -67,22 +67,6 @@ fn f2_vgt_fault_flagged_within_3_s_by_every_algorithm() {
     }
 }
 
-/// F3's EGR flow fault (+15 % at 45 s, at a constant point, 1200 rpm / 100 mg) is flagged within
-/// 3 s by every algorithm but VGSTA. STA, VGSTA and ISM flag it only through the diagnosis's
-/// isolation, and the flow-gain and leak models of the EGR path are told apart only by a change
-/// of the valve flow (docs/diagnosis.md#isolability): with the fixed 3 % doublets of the active
-/// test they were not until the next set-point step (15.1 s); with the doublet sized by the
-/// information still missing, up to 5 % (docs/diagnosis.md#active-test), STA and ISM are within
-/// 2 s. VGSTA needs up to 8 % there (1.9 s), which costs CESTA_L2 three times its F3 S1 RMS, so
-/// VGSTA still waits for the step (15.1 s).
-#[test]
-fn f3_egr_fault_flagged_within_3_s_by_every_algorithm_but_vgsta() {
-    for alg in Algorithm::ALL.into_iter().filter(|&a| a != Algorithm::VGSTA) {
-        let m = go(alg, "F3");
-        assert!(m.delay[0] <= 3.0, "{alg:?} F3: EGR detection delay {} s", m.delay[0]);
-    }
-}
-
 #[test]
 fn f4_leak_is_flagged_as_a_leak() {
     for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE, Algorithm::STA] {

@@ -15,11 +15,11 @@
 //! only while UNKNOWN, at most two doublets per episode; on the EGR path the doublet is widened
 //! (up to 8 %, shifted into the range) where the valve's area function is flat, so that f_egr
 //! changes by at least 4 % between its halves (`area_change`: a valve stuck far from the 80 %
-//! limit, whose command sits at the limit, is told from a flow-gain fault), and sized by the
-//! information still missing (`info`, EGR path only, [`information_target`]): each doublet is
-//! the smallest amplitude in [`amp`, `info_max`] (5 %) whose expected likelihood-ratio gain
-//! covers what the decision still lacks, so that a path whose data already nearly decide gets
-//! the 3 % doublet and one without evidence a larger one. A VGT test of a resting actuator (the
+//! limit, whose command sits at the limit, is told from a flow-gain fault). Sizing by the
+//! information still missing (`info`, [`information_target`]: the smallest amplitude in
+//! [`amp`, `info_max`] whose expected likelihood-ratio gain covers what the decision still
+//! lacks) isolates the leak faster, but the law answers the larger doublet with a command move
+//! of its own (thesis F1 S2 RMS 1.55 % under a Jacobi master, limit 1.5), so it is off. A VGT test of a resting actuator (the
 //! `still` trigger), large enough to show a stuck VGT (≈ 5 %), drove the x_egr error to 0.16
 //! under PI in fault-free runs, so it stays off; the UNKNOWN-only test never runs without an
 //! alarm.
@@ -123,8 +123,8 @@ pub struct ProbeTuning {
 
 impl ProbeTuning {
     /// The defaults (measured: docs/diagnosis.md#active-test): EGR and VGT 3 %, 1 s halves,
-    /// 1 s pause, no test of a resting actuator, the EGR doublet sized by the information still
-    /// missing (margin 1, within 3–5 %; not on the VGT path) and widened to a 4 % change of f_egr
+    /// 1 s pause, no test of a resting actuator, no sizing by information (its measured variant:
+    /// margin 1 within 3–5 % on the EGR path), the EGR doublet widened to a 4 % change of f_egr
     /// (within 3–8 %); `range` is replaced by the controller's command limits
     /// (`Params::diag_tuning`).
     pub const DEFAULT: ProbeTuning = ProbeTuning {
@@ -133,7 +133,7 @@ impl ProbeTuning {
         pause: 1.0,
         still: [f64::INFINITY; 2],
         max_tests: 2,
-        info: [1.0, 0.0],
+        info: [0.0, 0.0],
         area_change: [0.04, 0.0],
         sized_from: 1,
         amp_max: [8.0, 8.0],
