@@ -510,11 +510,12 @@ impl Diagnoser {
         let unknown = [0, 1].map(|k| self.active && self.seen[3 + k] && !self.path[k].is_specific());
         let allowed = [0, 1].map(|k| !sensor && !self.path[k].is_specific());
         // Sizing by the information still missing: the likelihood ratio the path's decision
-        // lacks (docs/diagnosis.md#active-test).
-        let lead = [self.paths[0].lr_lead(t, &sc0, 3, h), self.paths[1].lr_lead(t, &sc1, 2, h)];
+        // lacks (docs/diagnosis.md#active-test); evaluated only when a doublet starts.
+        let paths = &self.paths;
         let want = |k: usize| {
             let (pos, r_k) = if k == 0 { (pos_egr, r[3]) } else { (pos_vgt, r[4]) };
-            let target = probe::information_target(&t.probe, k, t.fit_lr - lead[k], t.fit_sigma[k], t.tau);
+            let lead = if k == 0 { paths[0].lr_lead(t, &sc0, 3, h) } else { paths[1].lr_lead(t, &sc1, 2, h) };
+            let target = probe::information_target(&t.probe, k, t.fit_lr - lead, t.fit_sigma[k], t.tau);
             probe::sized_amplitude(plant, &t.probe, k, pos, r_k, target)
         };
         self.probe.update(&t.probe, [pos_egr, pos_vgt], unknown, allowed, want, h);
