@@ -61,16 +61,13 @@ fn main() {
     };
     let (ne, ud): (Vec<f64>, Vec<f64>) =
         if quick { (vec![1000.0, 1500.0, 2000.0], vec![50.0, 130.0, 210.0]) } else { (N_E.to_vec(), U_D.to_vec()) };
-    // Random seeded extra points: (n_e, u_δ, u_egr start, u_vgt start).
-    let mut rng = ftc_design::sim::Rng::new(9);
-    let extra: Vec<(f64, f64, f64, f64)> = (0..if quick { 4 } else { 12 })
-        .map(|_| (rng.range(1000.0, 2000.0), rng.range(50.0, 210.0), rng.range(0.0, 80.0), rng.range(20.0, 100.0)))
-        .collect();
+    // Random seeded extra points with their plant starts.
+    let extra = random_cases(if quick { 4 } else { 12 }, 9);
     let fast = FastCycle::new(2024, 300.0, (1500.0, 120.0));
     // --random N --seed S: N seeded random off-grid cases instead of the grid; --noise: sensor
     // noise on the convergence runs.
-    let random: Option<usize> = get("--random").map(|s| s.parse().unwrap());
-    let seed: u64 = get("--seed").map_or(1, |s| s.parse().unwrap());
+    let random: Option<usize> = get("--random").map(|s| s.parse().expect("--random needs a case count"));
+    let seed: u64 = get("--seed").map_or(1, |s| s.parse().expect("--seed needs an unsigned integer"));
     let noisy = args.iter().any(|a| a == "--noise") && get("--csv").is_none();
     // One case to a CSV: --case n_e,u_delta[,u_egr0,u_vgt0] [--default-start] [--fault egr,vgt]
     // [--fast] [--noise] [--smoke] [--dur s] --csv path
@@ -159,9 +156,7 @@ fn main() {
                 }
             }
         }
-        for &(n, d, e, v) in &extra {
-            cases.push((n, d, Some((e, v))));
-        }
+        cases.extend_from_slice(&extra);
         if let Some(k) = random {
             cases = random_cases(k, seed);
         }

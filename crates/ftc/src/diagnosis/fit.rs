@@ -43,6 +43,11 @@ fn lr_noise(t: &Tuning, sb: f64) -> f64 {
     if sb.is_finite() { sb.clamp(lo, 1.0) } else { 1.0 }
 }
 
+/// The lowest of the first `m` scores and its model (NaN scores skipped; (0, ∞) without any).
+fn best(s: &[f64; 3], m: usize) -> (usize, f64) {
+    s[..m].iter().enumerate().fold((0, f64::INFINITY), |a, (i, v)| if *v < a.1 { (i, *v) } else { a })
+}
+
 /// Parametric tests of one actuator path: the fault models of the path fitted to the data since
 /// the path's CUSUM left zero.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -120,8 +125,8 @@ impl PathTest {
         if f64::from(self.n) * h < t.fit_min {
             return c;
         }
-        let sb = s[..m].iter().copied().fold(f64::INFINITY, f64::min);
-        let n_ind = f64::from(self.n) * h / (2.0 * t.tau) / lr_noise(t, sb);
+        let sb = best(s, m).1;
+        let n_ind = self.lr_scale(t, h, lr_noise(t, sb));
         let limit = self.accept_limit(t, sigma);
         for i in 0..m {
             c[i] = c[i] && s[i] <= limit && (s[i] - sb) * n_ind < t.fit_lr;
@@ -144,9 +149,8 @@ impl PathTest {
         if f64::from(self.n) * h < t.fit_min || !c[i] {
             return false;
         }
-        let sb = s[..m].iter().copied().fold(f64::INFINITY, f64::min);
-        let noise = if sb.is_finite() { sb.clamp(1e-9, 1.0) } else { 1.0 };
-        let n_ind = f64::from(self.n) * h / (2.0 * t.tau) / noise;
+        let sb = best(s, m).1;
+        let n_ind = self.lr_scale(t, h, if sb.is_finite() { sb.clamp(1e-9, 1.0) } else { 1.0 });
         (0..m).filter(|j| *j != i && c[*j]).all(|j| (s[j] - s[i]) * n_ind >= t.flag_lr)
     }
 
@@ -154,10 +158,9 @@ impl PathTest {
     /// [`PathTest::decide`] (0 without data or with a single model): what the active test still
     /// has to supply is `fit_lr` minus it (docs/diagnosis.md#active-test).
     pub(crate) fn lr_lead(&self, t: &Tuning, s: &[f64; 3], m: usize, h: f64) -> f64 {
-        let sb = s[..m].iter().copied().fold(f64::INFINITY, f64::min);
-        let second = s[..m].iter().copied().filter(|v| *v > sb).fold(f64::INFINITY, f64::min);
-        let n_ind = f64::from(self.n) * h / (2.0 * t.tau) / lr_noise(t, sb);
-        let lead = (second - sb) * n_ind;
+        let (b, sb) = best(s, m);
+        let second = (0..m).filter(|i| *i != b).map(|i| s[i]).fold(f64::INFINITY, f64::min);
+        let lead = (second - sb) * self.lr_scale(t, h, lr_noise(t, sb));
         if lead.is_finite() { lead.max(0.0) } else { 0.0 }
     }
 
@@ -169,14 +172,19 @@ impl PathTest {
             return None;
         }
         let s = self.scores(sigma, m, excluded);
-        let (best, sb) =
-            s[..m].iter().enumerate().fold((0, f64::INFINITY), |a, (i, v)| if *v < a.1 { (i, *v) } else { a });
+        let (best, sb) = best(&s, m);
         if sb.is_nan() || sb > self.accept_limit(t, sigma) {
             return None;
         }
-        let n_ind = f64::from(self.n) * h / (2.0 * t.tau) / lr_noise(t, sb);
+        let n_ind = self.lr_scale(t, h, lr_noise(t, sb));
         let separated = (0..m).filter(|i| *i != best).all(|i| (s[i] - sb) * n_ind >= t.fit_lr);
         separated.then_some(best)
+    }
+
+    /// The scale of the likelihood ratios: the samples in the fits, one independent per 2τ/h
+    /// that the residual filter correlates, over the noise variance `noise` (relative to σ²).
+    fn lr_scale(&self, t: &Tuning, h: f64, noise: f64) -> f64 {
+        f64::from(self.n) * h / (2.0 * t.tau) / noise
     }
 }
 
