@@ -170,3 +170,31 @@ fn active_schemes_vary_no_more_than_sta_in_f4_with_the_observer() {
         assert!(t[0] <= sta[0] && t[1] <= sta[1], "{alg:?} F4: TV {t:?} > STA {sta:?}");
     }
 }
+
+/// Without sensor noise the law-path observer measures none and passes the measurements through:
+/// the thesis runs with the observer on by default move the commands as those without it
+/// (`obs_sigma` = 0). The noise estimate holds after the onset of a set-point gate and leaves
+/// out increments beyond its gate, so that the one-sample model-error jumps at the steps are
+/// not read as noise (commands within 0.01 % of those without the observer) (docs/controller.md#law-path-observer). Before, it read them as noise and
+/// filtered for seconds after the steps: CESTA_L2's F0 u_vgt TV was 1.424 against 1.359 %/s
+/// without the observer, ISM_ADAPTIVE's 1.462 against 1.336 (STA 1.346).
+#[test]
+fn the_observer_passes_noise_free_thesis_runs_through() {
+    for scen in ["F0", "F1", "F3"] {
+        let sc = scenarios().into_iter().find(|s| s.name == scen).unwrap();
+        for alg in [Algorithm::CESTA_L2, Algorithm::ISM_ADAPTIVE] {
+            let on = run(&Params { algorithm: alg, ..Params::default() }, &sc, 180.0).unwrap();
+            let off = Params { algorithm: alg, obs_sigma: [0.0; 3], ..Params::default() };
+            let off = run(&off, &sc, 180.0).unwrap();
+            let dev = on
+                .iter()
+                .zip(&off)
+                .fold(0.0f64, |m, (a, b)| m.max((a.u_egr - b.u_egr).abs()).max((a.u_vgt - b.u_vgt).abs()));
+            let (m_on, m_off) = (metrics(&on, &sc, 0.01).tv, metrics(&off, &sc, 0.01).tv);
+            assert!(dev <= 0.01, "{alg:?} {scen}: commands differ by up to {dev} % from those without the observer");
+            for c in 0..2 {
+                assert!((m_on[c] - m_off[c]).abs() <= 0.005, "{alg:?} {scen}: TV {m_on:?} against {m_off:?} off");
+            }
+        }
+    }
+}

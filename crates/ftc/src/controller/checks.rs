@@ -74,7 +74,7 @@ impl Controller {
             return Err("the estimates adapt before the first sample".to_string());
         }
         self.o2.check(&self.plant, self.started)?;
-        self.est.check(self.started)?;
+        self.est.check(self.started, super::estimate::hold_samples(&self.p))?;
         if !(0.0..=crate::smoke::U_DELTA_MAX_CAP).contains(&self.out.u_delta_max) {
             return Err(format!(
                 "smoke limit u_delta_max = {} is outside [0, {}]",

@@ -39,10 +39,20 @@ pub struct LawEstimate {
     /// Samples in `cov` (a running mean up to `NOISE_TAU`, then an exponential one).
     #[serde(default)]
     pub n: u32,
+    /// Whether the last sample was inside a set-point gate (docs/controller.md#law-path-observer).
+    #[serde(default)]
+    pub gated: bool,
+    /// Samples left during which the noise estimate holds (after the onset of a set-point gate).
+    #[serde(default)]
+    pub hold: u32,
 }
 
 /// Averaging length of the noise estimate [s].
 pub const NOISE_TAU: f64 = 1.0;
+
+/// Gate of the noise estimate on an unpredicted increment, in units of `obs_sigma`: 4 standard
+/// deviations of the increment v_k − v_{k−1} of white noise at the largest σ (√2·σ).
+pub const NOISE_GATE: f64 = 4.0 * std::f64::consts::SQRT_2;
 
 /// The noise σ measured by the mean product `cov` of consecutive unpredicted increments
 /// (docs/controller.md#law-path-observer): for white noise v, E[(v_k − v_{k−1})(v_{k−1} − v_{k−2})]
@@ -68,7 +78,8 @@ pub fn alpha_beta(sigma_v: f64, sigma_a: f64, h: f64) -> (f64, f64) {
 impl LawEstimate {
     /// One sample on the conditioned measurements `op`; returns the law's operating point (the
     /// estimates inside the measurement clamps `lo`).
-    pub fn update(&mut self, p: &Params, op: &Operating, lo: [f64; 3]) -> Operating {
+    /// `learn` = false holds the noise estimate `cov` (the filter still runs on it).
+    pub fn update(&mut self, p: &Params, op: &Operating, lo: [f64; 3], learn: bool) -> Operating {
         let h = p.sample_period;
         let y = [op.p_im, op.p_em, op.W_c];
         if !self.primed {
@@ -83,7 +94,10 @@ impl LawEstimate {
                 // The unpredicted increment: the noise's increment plus h times the model error;
                 // bounded by the measurement (as is `cov` by its square, re-checked on a restore).
                 let d = (y[i] - self.y[i] - h * (self.rate[i] + self.b[i])).clamp(-y[i], y[i]);
-                if d.is_finite() && self.n > 1 {
+                // An increment beyond the gate is a model-error jump, not noise: the products it
+                // enters are left out of the mean.
+                let gate = NOISE_GATE * p.obs_sigma[i];
+                if learn && d.is_finite() && self.n > 1 && d.abs() <= gate && self.d[i].abs() <= gate {
                     let c = d * self.d[i];
                     self.cov[i] = (self.cov[i] + w * (c - self.cov[i])).clamp(-y[i] * y[i], y[i] * y[i]);
                 }
@@ -134,9 +148,13 @@ impl LawEstimate {
         Ok(())
     }
 
-    /// `Err` if a restored state is not usable.
-    pub fn check(&self, started: bool) -> Result<(), String> {
+    /// `Err` if a restored state is not usable (`hold_max`: the longest hold of the noise
+    /// estimate, [`hold_samples`]).
+    pub fn check(&self, started: bool, hold_max: u32) -> Result<(), String> {
         self.check_finite()?;
+        if self.hold > hold_max {
+            return Err(format!("law-path observer noise hold {} exceeds {hold_max} samples", self.hold));
+        }
         if started != self.primed {
             return Err(format!("law-path observer primed = {} after {started} start", self.primed));
         }
@@ -159,9 +177,21 @@ impl LawEstimate {
 
 impl Controller {
     /// The law's operating point from the conditioned measurements `op`.
-    pub(super) fn law_estimate(&mut self, op: &Operating) -> Operating {
+    /// The law's operating point from the conditioned measurements `op` at time `t`. The noise
+    /// estimate holds for `fdi_gate` from the onset of a set-point gate after the start window
+    /// (a step's model-error jump is not noise, docs/controller.md#law-path-observer).
+    pub(super) fn law_estimate(&mut self, t: f64, op: &Operating) -> Operating {
         let pa = self.plant.p_amb;
-        self.est.update(&self.p, op, [P_IM_MIN_REL * pa, P_EM_MIN_REL * pa, 1e-3])
+        let gated = t - self.last_step < self.p.fdi_gate - 1e-9;
+        let n_hold = hold_samples(&self.p);
+        let after_start = self.out.samples >= u64::from(n_hold);
+        if gated && !self.est.gated && after_start {
+            self.est.hold = n_hold;
+        }
+        self.est.gated = gated;
+        let learn = self.est.hold == 0;
+        self.est.hold = self.est.hold.saturating_sub(1);
+        self.est.update(&self.p, op, [P_IM_MIN_REL * pa, P_EM_MIN_REL * pa, 1e-3], learn)
     }
 
     /// The reduced model's rates at the flows of the sample's command, with the fault
@@ -184,6 +214,11 @@ impl Controller {
 /// Bound of a bias rate: the estimate's magnitude per 0.1 s [unit/s].
 fn bias_max(x: f64) -> f64 {
     10.0 * x
+}
+
+/// Samples of the noise estimate's hold after the onset of a set-point gate: `fdi_gate`.
+pub fn hold_samples(p: &Params) -> u32 {
+    (p.fdi_gate / p.sample_period).round().clamp(0.0, 1e6) as u32
 }
 
 #[cfg(test)]
@@ -222,7 +257,7 @@ mod tests {
         let mut e = LawEstimate::default();
         for k in 0..steps {
             let [p_im, p_em, w_c] = y(k);
-            e.update(&p, &Operating { p_im, p_em, W_c: w_c, ..Operating::default() }, [1.0e5, 1.0e5, 1e-3]);
+            e.update(&p, &Operating { p_im, p_em, W_c: w_c, ..Operating::default() }, [1.0e5, 1.0e5, 1e-3], true);
         }
         e
     }
@@ -250,7 +285,32 @@ mod tests {
         assert!(e.cov.iter().all(|c| noise_sigma(*c) == 0.0), "{:?}", e.cov);
         assert_eq!(e.x, smooth(499));
         assert_eq!(e.b, [0.0; 3]);
-        assert!(e.check(true).is_ok());
+        assert!(e.check(true, 0).is_ok());
+    }
+
+    /// A one-sample jump of a noise-free signal (here a glitch of 10 `obs_sigma` on each signal)
+    /// is not read as noise: its increments are beyond the gate and their products are left out.
+    /// Without the gate its product −a² made σ̂ = a/10 and the observer filtered for seconds.
+    #[test]
+    fn a_one_sample_jump_is_not_read_as_noise() {
+        let y = |k: usize| {
+            let a = if k == 200 { 10.0 } else { 0.0 };
+            [1.5e5 + a * 500.0, 2.0e5 + a * 1000.0, 0.1 + a * 0.002]
+        };
+        let e = run(300, y);
+        assert!(e.cov.iter().all(|c| noise_sigma(*c) == 0.0), "{:?}", e.cov);
+        assert_eq!(e.x, y(299));
+    }
+
+    /// A restored state whose noise hold is longer than `fdi_gate` is rejected.
+    #[test]
+    fn a_restored_noise_hold_beyond_the_gate_is_rejected() {
+        let p = Params::default();
+        let mut e = run(50, |_| [1.5e5, 2.0e5, 0.1]);
+        e.hold = hold_samples(&p);
+        assert!(e.check(true, hold_samples(&p)).is_ok());
+        e.hold += 1;
+        assert!(e.check(true, hold_samples(&p)).is_err());
     }
 
     /// A restored state whose noise estimate is out of its bounds (more than the squared
@@ -258,11 +318,11 @@ mod tests {
     #[test]
     fn a_restored_noise_state_out_of_range_is_rejected() {
         let e = run(50, |_| [1.5e5, 2.0e5, 0.1]);
-        assert!(e.check(true).is_ok());
+        assert!(e.check(true, 0).is_ok());
         let bad = |f: &dyn Fn(&mut LawEstimate)| {
             let mut x = e;
             f(&mut x);
-            x.check(true).is_err()
+            x.check(true, 0).is_err()
         };
         assert!(bad(&|x| x.cov[2] = -0.02));
         assert!(bad(&|x| x.d[0] = 2.0e5));

@@ -171,7 +171,7 @@ impl Controller {
         let r = self.reference(t, y, &op);
         // 3. Reduced model, sliding variables, gains, bumpless start, the law, on the law's
         //    estimate of the noisy measurements.
-        let op_law = self.law_estimate(&op);
+        let op_law = self.law_estimate(t, &op);
         let lin = self.linearise(&op_law, &r.filt, &r.raw);
         if landing && !self.air.landing {
             self.land_handback(&op_law, &lin);
