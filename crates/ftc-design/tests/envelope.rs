@@ -129,6 +129,23 @@ fn converges_at_low_load_from_an_open_vgt() {
     }
 }
 
+/// The ISM laws from starts where the reaching error is large: at 2000 rpm / 210 mg from
+/// (0, 100) % (the air priority not armed) and at 1082 rpm / 63 mg from (2.9, 24.9) % (VGT nearly
+/// closed, too much air; the envelope example's `--random 200 --seed 31`). Without the start-up
+/// conditional integration (docs/controller.md#anti-windup) the integral z_I = ∫Λ·s_o took the
+/// whole reaching error and gave it back as an x_egr overshoot: ISM_ADAPTIVE 3.05 s and 5.03 s,
+/// ISM 2.90 s and 4.72 s.
+#[test]
+fn ism_start_up_integral_does_not_overshoot() {
+    for alg in [Algorithm::ISM, Algorithm::ISM_ADAPTIVE] {
+        for (op, start) in [((2000.0, 210.0), (0.0, 100.0)), ((1081.6, 63.0), (2.908, 24.882))] {
+            let tr = constant(alg, op, Some(start), true, Faults::default());
+            let c = convergence_time(&tr, 0.01, 0.05);
+            assert!(c <= 3.0, "{alg:?} at {op:?} from {start:?}: {c:.2} s");
+        }
+    }
+}
+
 /// Limits of [`converges_from_far_plant_starts`] [s]. Before the boost floor and the turbo-speed
 /// correction (docs/controller.md#boost-floor) the worst cases on the envelope example's grid
 /// were 4.87 s bumpless and 4.66 s from the default start (CESTA_L2 at 1000 rpm / 50 mg from
@@ -137,7 +154,8 @@ fn converges_at_low_load_from_an_open_vgt() {
 /// 3.66 s bumpless; with its bumpless release (docs/controller.md#air-priority) the worst here is
 /// 3.48 s (VGSTA at 1000 rpm / 210 mg); with the landing at the x_egr^d flow and the bumpless
 /// hand-back (session 8) 3.05 s (ISM_ADAPTIVE at 2000 rpm / 210 mg, where the hold is not armed;
-/// the armed cases ≤ 3.00 s). The open-loop bound of `examples/min_time.rs` is 1.2–2.74 s
+/// the armed cases ≤ 3.00 s), with the ISM's start-up conditional integration (session 10)
+/// 3.00 s. The open-loop bound of `examples/min_time.rs` is 1.2–2.74 s
 /// (docs/controller.md#convergence-bound).
 const BUMPLESS_LIMIT: f64 = 3.1;
 const DEFAULT_LIMIT: f64 = 3.1;

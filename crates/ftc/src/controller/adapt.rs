@@ -22,6 +22,15 @@ pub(super) fn integrate(z: &mut [f64; 2], law: &[LawOut; 2], sat: [i8; 2], dv_dz
     }
 }
 
+/// Conditional integration of the ISM integral during the start-up transient
+/// (docs/controller.md#anti-windup, "ISM start-up"): outside the sliding layer |s| ≤ `eps`
+/// (s = s_o + z_I) the integral may only move towards the layer; inside it integrates freely.
+/// Far from the set-point the nominal part cannot hold s at zero, and z_I = ∫Λ·s_o then
+/// accumulated the whole reaching error, which the loop had to give back as an overshoot.
+pub(super) fn conditional_zdot(zdot: f64, s: f64, eps: f64) -> f64 {
+    if s.abs() > eps && zdot * s > 0.0 { 0.0 } else { zdot }
+}
+
 /// Which estimates adapt, and with which regressor weights, while an actuator is saturated
 /// (docs/controller.md#anti-windup, "Estimates under saturation"). The row of a saturated
 /// actuator is not served (the reallocation gives it up), so its sliding variable carries no
@@ -54,8 +63,15 @@ impl Controller {
     pub(super) fn integrate_and_adapt(&mut self, t: f64, lin: &Linearised, law: &[LawOut; 2], a: &Allocation) {
         let p = &self.p;
         let h = p.sample_period;
-        let dv_dz = if matches!(p.algorithm, Algorithm::ISM | Algorithm::ISM_ADAPTIVE) { -1.0 } else { 1.0 };
-        integrate(&mut self.z, law, a.sat, dv_dz, h);
+        let is_ism = matches!(p.algorithm, Algorithm::ISM | Algorithm::ISM_ADAPTIVE);
+        let dv_dz = if is_ism { -1.0 } else { 1.0 };
+        let mut law_i = *law;
+        if is_ism && self.air.startup {
+            for i in 0..2 {
+                law_i[i].zdot = conditional_zdot(law[i].zdot, lin.s[i] + self.z[i], p.eps_bl);
+            }
+        }
+        integrate(&mut self.z, &law_i, a.sat, dv_dz, h);
         if p.algorithm.adaptive() {
             let phi = regressor(&lin.red.g, a.w_nom);
             let w = match p.algorithm {
@@ -118,6 +134,19 @@ mod tests {
         assert_eq!(run([up, down], [-1, 1], 1.0), [1.0, 1.0]);
         assert_eq!(run([up, down], [1, 1], -1.0), [1.0, 0.5]);
         assert_eq!(run([up, down], [-1, -1], -1.0), [1.5, 1.0]);
+    }
+
+    /// The ISM's start-up integral moves freely inside the sliding layer and only towards it
+    /// outside.
+    #[test]
+    fn conditional_integration_only_towards_the_layer() {
+        let eps = 0.05;
+        assert_eq!(conditional_zdot(0.3, 0.04, eps), 0.3);
+        assert_eq!(conditional_zdot(-0.3, 0.04, eps), -0.3);
+        assert_eq!(conditional_zdot(0.3, 0.2, eps), 0.0);
+        assert_eq!(conditional_zdot(-0.3, 0.2, eps), -0.3);
+        assert_eq!(conditional_zdot(-0.3, -0.2, eps), 0.0);
+        assert_eq!(conditional_zdot(0.3, -0.2, eps), 0.3);
     }
 
     /// Under saturation only the served row drives the estimates, and only outside set-point

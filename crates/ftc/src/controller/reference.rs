@@ -74,6 +74,11 @@ pub(super) struct AirHold {
     pub landing: bool,
     pub t_rel: f64,
     pub w_land: f64,
+    /// The start-up transient: from the first sample until the first set-point step or until
+    /// the detection gate first opens (the ISM's conditional integration,
+    /// docs/controller.md#anti-windup).
+    #[serde(default)]
+    pub startup: bool,
 }
 
 /// The time the VGT command needs from its start position to its closed limit at its slew
@@ -99,9 +104,18 @@ impl AirHold {
     pub fn update(&mut self, p: &Params, t: f64, d: f64, air_ok: bool, first: bool, arm: bool, step: bool) {
         if first {
             let on = arm && p.air_on > 0.0 && d > p.air_on;
-            *self = AirHold { active: on, armed: on, d_min: d, t_min: t, t_arm: t, t_rel: t, ..AirHold::default() };
+            *self = AirHold {
+                active: on,
+                armed: on,
+                d_min: d,
+                t_min: t,
+                t_arm: t,
+                t_rel: t,
+                startup: true,
+                ..AirHold::default()
+            };
         } else if step {
-            *self = AirHold { active: false, armed: false, landing: false, ..*self };
+            *self = AirHold { active: false, armed: false, landing: false, startup: false, ..*self };
         } else if self.active {
             if d <= self.d_min - p.air_rate * (t - self.t_min) {
                 self.d_min = d;
@@ -191,6 +205,11 @@ impl Controller {
         filt.y[0] *= k;
         if lags(p, &raw, &filt) {
             self.last_step = t;
+        }
+        // The start-up transient ends, latched, once the detection gate opens (a set-point step
+        // ends it as well, in `AirHold::update`).
+        if t - self.last_step >= p.fdi_gate - 1e-9 {
+            self.air.startup = false;
         }
         Reference { lam, x, raw, filt, w0 }
     }
