@@ -146,6 +146,21 @@ fn ism_start_up_integral_does_not_overshoot() {
     }
 }
 
+/// A flow fault during the start-up transient (+11.9 % VGT over-flow at 2 s, ISM_ADAPTIVE at
+/// 1111 rpm / 77 mg from (51.7, 55.0) %, `scripts/outside_eval.py --seed 3737` case 357): the
+/// start-up transient ends within `air_max` even while the fault keeps the detection gate
+/// closed. Ended by the gate alone, the ISM's conditional integral never carried the fault and the
+/// loop locked with S_1 = +0.11, x_egr 0.135 (x^d 0.212), Δ̂_vgt = 0.
+#[test]
+fn start_up_fault_does_not_lock_the_ism_integral() {
+    let faults = Faults { vgt_flow: 0.119, vgt_flow_time: 2.0, ..Faults::default() };
+    let tr = constant(Algorithm::ISM_ADAPTIVE, (1110.8, 77.2), Some((51.7, 55.0)), true, faults);
+    let c = convergence_time(&tr, 0.01, 0.05);
+    assert!(c <= 12.0, "{c:.2} s");
+    let d = tr.last().unwrap().delta[1];
+    assert!((d - 0.119).abs() <= 0.05 * 0.119, "Δ̂_vgt {d:.4}");
+}
+
 /// Limits of [`converges_from_far_plant_starts`] [s]. Before the boost floor and the turbo-speed
 /// correction (docs/controller.md#boost-floor) the worst cases on the envelope example's grid
 /// were 4.87 s bumpless and 4.66 s from the default start (CESTA_L2 at 1000 rpm / 50 mg from

@@ -74,9 +74,9 @@ pub(super) struct AirHold {
     pub landing: bool,
     pub t_rel: f64,
     pub w_land: f64,
-    /// The start-up transient: from the first sample until the first set-point step or until
-    /// the detection gate first opens (the ISM's conditional integration,
-    /// docs/controller.md#anti-windup).
+    /// The start-up transient: from the first sample until the first set-point step, until the
+    /// detection gate first opens or until `air_max` after the start (the ISM's conditional
+    /// integration, docs/controller.md#anti-windup).
     #[serde(default)]
     pub startup: bool,
 }
@@ -206,9 +206,11 @@ impl Controller {
         if lags(p, &raw, &filt) {
             self.last_step = t;
         }
-        // The start-up transient ends, latched, once the detection gate opens (a set-point step
-        // ends it as well, in `AirHold::update`).
-        if t - self.last_step >= p.fdi_gate - 1e-9 {
+        // The start-up transient ends, latched, once the detection gate opens, and at the latest
+        // `air_max` after the start (a set-point step ends it as well, in `AirHold::update`).
+        // Without the time bound a fault in the start-up kept the gate closed, and the ISM's
+        // conditional integral never carried the fault: the loop locked away from the set-point.
+        if t - self.last_step >= p.fdi_gate - 1e-9 || t - self.air.t_arm >= p.air_max - 1e-9 {
             self.air.startup = false;
         }
         Reference { lam, x, raw, filt, w0 }
