@@ -3,7 +3,8 @@
 //! `cargo run --release -p ftc-design --example diag_trace -- ALG N_E U_DELTA CLASS MAG T0 SEED [DT] [--set k=v]`
 //! (columns: time after the onset, diagnosis, r_egr, the nominal EGR flow at the acting
 //! position, the EGR command, the EGR-path scores flow/leak/stuck, the VGT-path scores, the
-//! flags fault_egr/fault_vgt/fault_leak, the applied fuel).
+//! flags fault_egr/fault_vgt/fault_leak, the applied fuel, the estimates Δ̂_egr/L̂ and the sensor
+//! bias estimate).
 
 use ftc::diagnosis::Class;
 use ftc::{Algorithm, Params};
@@ -40,7 +41,7 @@ fn main() -> Result<(), String> {
         },
     };
     let tr = run_cfg(&p, &cfg)?;
-    println!("t-t0 diag r_egr w_nom u_egr sc_flow sc_leak sc_stuck sc_vflow sc_vstuck fe fv fl fuel est");
+    println!("t-t0 diag r_egr w_nom u_egr sc_flow sc_leak sc_stuck sc_vflow sc_vstuck fe fv fl fuel est bias");
     let mut next = t0 - 0.5;
     let t_end = a.iter().position(|x| x == "--until").and_then(|i| a.get(i + 1)?.parse::<f64>().ok());
     for s in &tr {
@@ -52,7 +53,7 @@ fn main() -> Result<(), String> {
         }
         next += dt;
         println!(
-            "{:6.2} {:8} {:+.5} {:.5} {:6.2} {:9.2} {:9.2} {:9.2} {:9.2} {:9.2} {} {} {} {:5.1} {:+.4}/{:.4}",
+            "{:6.2} {:8} {:+.5} {:.5} {:6.2} {:9.2} {:9.2} {:9.2} {:9.2} {:9.2} {} {} {} {:5.1} {:+.4}/{:.4} {:+.5e}",
             s.t - t0,
             s.diagnosis.name(),
             s.diag_r[3],
@@ -69,6 +70,7 @@ fn main() -> Result<(), String> {
             s.fuel[1],
             s.diag_est[0],
             s.diag_est[2],
+            s.sensor_bias_hat,
         );
     }
     Ok(())

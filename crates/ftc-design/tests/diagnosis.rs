@@ -323,3 +323,26 @@ fn a_positive_egr_flow_fault_is_isolated_with_the_compensating_move() {
     println!("mean isolation {mean:.2} s: {t:.2?}");
     assert!(mean <= 3.5, "mean isolation {mean:.2} s: {t:.2?}");
 }
+
+/// The small leak (0.015 kg/s) at 2000 rpm / 210 mg, the slowest leak runs of the benchmark (its
+/// drive, noise seeds and both onsets, every algorithm): a leak and a flow gain are told apart
+/// only by a change of the nominal valve flow, about 10 % at 0.29 kg/s over the doublet. The
+/// decision's second test on the twice-filtered signals (`fit::PathTest::decide2`), whose noise
+/// is mostly the white part and no longer the differenced pressure noise, isolates every run
+/// within 3.5 s (the slowest 3.29 s); with the first test alone the slowest took 4.44 s
+/// (VGSTA) and 10 of the 14 runs more than 3.5 s (docs/diagnosis.md#isolation-logic).
+#[test]
+fn a_small_leak_at_high_flow_is_isolated_within_3_5_s() {
+    let mut t = vec![];
+    for (i, alg) in Algorithm::ALL.into_iter().enumerate() {
+        for (j, t0) in [10.0, 13.3].into_iter().enumerate() {
+            // The benchmark's seed of the run (`examples/diagnosis.rs`: 32 runs per point, 9 points).
+            let seed = 1001 + 288 * i as u64 + 8 * 32 + 2 * 4 + j as u64;
+            let r = run_case(alg, 2000.0, 210.0, Class::EGR_LEAK, 0.015, t0, seed).unwrap();
+            assert!(r.diagnosed == Class::EGR_LEAK && !r.wrong, "{r:?}");
+            t.push(r.t_iso);
+        }
+    }
+    println!("isolation {t:.2?}");
+    assert!(t.iter().all(|v| *v <= 3.5), "isolation {t:.2?}");
+}

@@ -63,9 +63,50 @@ pub struct PathTest {
     /// W_egr,nom, 1, W_egr,D1, g_egr), VGT (r_vgt, W_t,nom, W_t,bal, g_vgt, unused).
     #[serde(default)]
     pub filt: [f64; 5],
+    /// The second test: the fits of the same models on the fitted signals through a second stage
+    /// of the filter (`PathTest::filter`, docs/diagnosis.md#isolation-logic).
+    #[serde(default)]
+    pub fits2: [Fit; 3],
+    /// The signals of `filt` through the second stage.
+    #[serde(default)]
+    pub filt2: [f64; 5],
+    /// Variances (x1², x1·x2, x2²) of the two stages' outputs for a unit white input started
+    /// with the data.
+    #[serde(default)]
+    pub var2: [f64; 3],
+    /// Σ over the data of the second stage's noise variance relative to its stationary value
+    /// (`PathTest::record`), between 0 and `n`.
+    #[serde(default)]
+    pub nvar2: f64,
 }
 
 impl PathTest {
+    /// The path's decision: the first test's ([`PathTest::decide`]) or, on the EGR path, the
+    /// second test's between the flow-gain and the leak model ([`PathTest::decide2`]) once the
+    /// first test rejects the stuck model (its score worse than both by the likelihood ratio
+    /// `fit_lr`), whichever decides first; none while they disagree. The second test separates
+    /// the pair that only a change of the nominal flow tells apart (docs/diagnosis.md#isolability);
+    /// a stuck valve at a flat part of f_egr (the command at its 80 % limit) and a flow gain
+    /// differ there by less than the model error, and the second test once chose the flow gain
+    /// for a stuck valve (random slice, CESTA at 1095 rpm / 126 mg).
+    pub(crate) fn decision(&self, t: &Tuning, k: usize, m: usize, excluded: [bool; 3], h: f64) -> Option<usize> {
+        let sigma = t.fit_sigma[k.min(1)];
+        let first = self.decide(t, sigma, m, excluded, h);
+        let second = if k == 0 && m == 3 && f64::from(self.n) * h >= t.fit_min {
+            let s = self.scores(sigma, m, excluded);
+            let sb = s[0].min(s[1]);
+            let stuck_out = excluded[2] || (s[2] - sb) * self.lr_scale(t, h, lr_noise(t, sb)) >= t.fit_lr;
+            let ex2 = [excluded[0], excluded[1] || self.fits2[1].theta() <= 0.0, true];
+            if stuck_out { self.decide2(t, k, 2, ex2, h) } else { None }
+        } else {
+            None
+        };
+        match (first, second) {
+            (Some(a), Some(b)) if a != b => None,
+            (a, b) => a.or(b),
+        }
+    }
+
     pub(crate) fn reset(&mut self) {
         *self = PathTest { chosen: self.chosen, ..PathTest::default() };
     }
@@ -78,10 +119,80 @@ impl PathTest {
     /// (docs/diagnosis.md#isolation-logic). The residual's own filter runs since the start of
     /// the run: its output after an onset is the filtered step of θ·φ, not θ times the
     /// filtered φ, until about 3τ later.
+    ///
+    /// The second stage filters these once more. Most of the noise of the first stage's output
+    /// is the differenced p_im (and p_em) noise of the balance terms Δp/(h·k), which has no power
+    /// at low frequencies; the second stage removes most of it and leaves the white part (W_c,
+    /// W_ei and the valve-flow noise), whose samples a first-order pair correlates over 4τ/h
+    /// instead of 2τ/h. A change of the nominal flow over the doublet's halves (1 s) passes both
+    /// stages, so the same data give a larger likelihood ratio (docs/diagnosis.md#isolation-logic).
     pub(crate) fn filter(&mut self, raw: [f64; 5], al: f64) {
         for (y, x) in self.filt.iter_mut().zip(raw) {
             *y += al * (x - *y);
         }
+        for (y, x) in self.filt2.iter_mut().zip(self.filt) {
+            *y += al * (x - *y);
+        }
+        // The variances of both stages' outputs for a unit white input started with them.
+        let (a, b) = (1.0 - al, al);
+        let [p11, p12, p22] = self.var2;
+        self.var2 = [
+            a * a * p11 + b * b,
+            a * a * p12 + b * a * a * p11 + b * b * b,
+            a * a * p22 + 2.0 * b * a * a * p12 + b * b * a * a * p11 + b.powi(4),
+        ];
+    }
+
+    /// Adds this sample's filtered signals to the fits of the path's `m` models (`pairs`: the
+    /// indices of y and φ in the signals per model) and counts it: `nvar2` gets the second
+    /// stage's noise variance now relative to its stationary value α⁴(1 + a²)/(1 − a²)³ (a = 1 −
+    /// α, the sum of the squared impulse response α²(j + 1)a^j). Early in the data the started
+    /// filter carries less noise than in steady state; dividing the fit errors by the sum of
+    /// these instead of by the count makes the true model score about 1 from the first sample on
+    /// (with the count the scores start near 0 and the likelihood ratio, whose noise level is the
+    /// best score, counted the early data several times over).
+    pub(crate) fn record(&mut self, pairs: &[(usize, usize)], al: f64) {
+        let (y1, y2) = (self.filt, self.filt2);
+        for (i, (iy, ip)) in pairs.iter().enumerate().take(3) {
+            self.fits[i].add(y1[*iy], y1[*ip]);
+            self.fits2[i].add(y2[*iy], y2[*ip]);
+        }
+        let a2 = (1.0 - al) * (1.0 - al);
+        let stationary = al.powi(4) * (1.0 + a2) / (1.0 - a2).powi(3);
+        let rel = self.var2[2] / stationary;
+        self.n = self.n.saturating_add(1);
+        self.nvar2 += if rel.is_finite() { rel.clamp(0.0, 1.0) } else { 1.0 };
+    }
+
+    /// The decision of the second test ([`PathTest::decide`] on `fits2`, σ = `fit2_sigma`, the
+    /// noise level of the twice-filtered path residual; scores over `nvar2`; one independent
+    /// sample per 4τ/h; the noise floor `fit2_lr_floor`). None while it is off (σ ≤ 0).
+    pub(crate) fn decide2(&self, t: &Tuning, k: usize, m: usize, excluded: [bool; 3], h: f64) -> Option<usize> {
+        let sigma = t.fit2_sigma[k.min(1)];
+        if sigma.is_nan()
+            || sigma <= 0.0
+            || f64::from(self.n) * h < t.fit_min
+            || self.nvar2.is_nan()
+            || self.nvar2 <= 0.0
+        {
+            return None;
+        }
+        let mut s = [f64::INFINITY; 3];
+        for i in 0..m {
+            if !excluded[i] {
+                s[i] = self.fits2[i].ssr() / (self.nvar2 * sigma * sigma);
+            }
+        }
+        let (b, sb) = best(&s, m);
+        let rms2 = self.fits2[0].yy / f64::from(self.n.max(1));
+        let limit = t.fit_accept * (1.0 + t.fit_rel * t.fit_rel * rms2 / (sigma * sigma));
+        if sb.is_nan() || sb > limit {
+            return None;
+        }
+        let lo = (t.fit2_lr_floor * t.fit2_lr_floor).clamp(1e-6, 1.0);
+        let noise = if sb.is_finite() { sb.clamp(lo, 1.0) } else { 1.0 };
+        let n_ind = self.nvar2 * h / (4.0 * t.tau) / noise;
+        (0..m).filter(|i| *i != b).all(|i| (s[i] - sb) * n_ind >= t.fit_lr).then_some(b)
     }
 
     /// Normalised mean squared errors SSR/(n σ²) of the models (∞ where a model is excluded).
@@ -305,5 +416,46 @@ mod tests {
         assert_eq!(p.decide(&t, sigma, 3, [false, true, false], h), Some(0), "{s:?}");
         let strict = Tuning { fit_rel: 0.0, ..t };
         assert_eq!(p.decide(&strict, sigma, 3, [false, true, false], h), None);
+    }
+    /// The second test's scores divide by the summed relative noise variance of the started
+    /// filters (`record`): for white noise through both stages the noise-only model scores about
+    /// 1 after 0.5 s as after 5 s (by the count it scored well below 1 early, which the
+    /// likelihood ratio took as data cleaner than σ), and `nvar2` stays within [0, n].
+    #[test]
+    fn second_test_scores_are_unbiased_from_the_start() {
+        let (h, tau): (f64, f64) = (0.01, 0.2);
+        let al: f64 = 1.0 - (-h / tau).exp();
+        let mut state = 12345u64;
+        let mut white = || {
+            // Sum of 12 uniforms − 6: approximately standard normal.
+            (0..12)
+                .map(|_| {
+                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    (state >> 11) as f64 / (1u64 << 53) as f64
+                })
+                .sum::<f64>()
+                - 6.0
+        };
+        let a2 = (1.0 - al) * (1.0 - al);
+        let sigma2 = (al.powi(4) * (1.0 + a2) / (1.0 - a2).powi(3)).sqrt();
+        let mut mean_score = |secs: f64, runs: usize| {
+            let mut sum = [0.0; 2];
+            for _ in 0..runs {
+                let mut p = PathTest { chosen: -1, ..PathTest::default() };
+                for _ in 0..(secs / h).round() as usize {
+                    p.filter([white(), 1.0, 1.0, 0.0, 0.0], al);
+                    p.record(&[(0, 1), (0, 2), (3, 4)], al);
+                }
+                assert!(p.nvar2 > 0.0 && p.nvar2 <= f64::from(p.n), "{} {}", p.nvar2, p.n);
+                // The true model: y = 0·φ (pure noise); φ = 1 with θ free absorbs a little.
+                sum[0] += p.fits2[0].yy / (p.nvar2 * sigma2 * sigma2);
+                sum[1] += p.fits2[0].yy / (f64::from(p.n) * sigma2 * sigma2);
+            }
+            sum.map(|v| v / runs as f64)
+        };
+        let early = mean_score(0.5, 400);
+        let late = mean_score(5.0, 100);
+        assert!((early[0] - 1.0).abs() < 0.15 && (late[0] - 1.0).abs() < 0.1, "{early:?} {late:?}");
+        assert!(early[1] < 0.6, "by the count: {early:?}");
     }
 }

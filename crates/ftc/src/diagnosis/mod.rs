@@ -56,6 +56,11 @@ pub struct Tuning {
     pub flag_lr: f64,
     /// Least amount of data for a parametric decision [s].
     pub fit_min: f64,
+    /// Noise level of the twice-filtered EGR and VGT path residuals, the second test of the
+    /// decision (`fit::PathTest::decide2`; 0: off) [kg/s].
+    pub fit2_sigma: [f64; 2],
+    /// The second test's floor of the likelihood ratio's noise level, relative to `fit2_sigma`.
+    pub fit2_lr_floor: f64,
     /// A structural signature must be stable this long before it is reported [s].
     pub confirm: f64,
     /// An episode ends when every CUSUM statistic has been zero this long [s].
@@ -83,6 +88,8 @@ impl Tuning {
         fit_lr_floor: 0.3,
         flag_lr: 2.0,
         fit_min: 0.5,
+        fit2_sigma: [0.0003, 0.0],
+        fit2_lr_floor: 0.8,
         confirm: 0.6,
         clear: 5.0,
         probe: probe::ProbeTuning::DEFAULT,
@@ -250,19 +257,33 @@ impl Diagnoser {
         let o = &self.out;
         let fl =
             [o.sensor_bias_hat, o.delta_egr, o.delta_vgt, o.leak, o.egr_stuck_pos, o.vgt_stuck_pos, self.idle_time];
-        let fits = self.paths.iter().flat_map(|p| p.fits.iter().flat_map(|f| [f.yy, f.yp, f.pp]).chain(p.filt));
+        let fits = self.paths.iter().flat_map(|p| {
+            p.fits
+                .iter()
+                .flat_map(|f| [f.yy, f.yp, f.pp])
+                .chain(p.filt)
+                .chain(p.filt2)
+                .chain(p.var2)
+                .chain(p.fits2.iter().flat_map(|f| [f.yy, f.yp, f.pp]))
+                .chain([p.nvar2])
+        });
         if !fl.iter().copied().chain(fits).chain(o.r).all(f64::is_finite) {
             return Err("a diagnosis value is not finite".to_string());
         }
         if self.idle_time < 0.0 || self.cand_time < 0.0 || !self.cand_time.is_finite() {
             return Err("a diagnosis timer is negative".to_string());
         }
-        if self.paths.iter().any(|p| !(-1..=2).contains(&p.chosen) || p.fits.iter().any(|f| f.yy < 0.0 || f.pp < 0.0)) {
+        if self.paths.iter().any(|p| {
+            !(-1..=2).contains(&p.chosen)
+                || p.fits.iter().chain(&p.fits2).any(|f| f.yy < 0.0 || f.pp < 0.0)
+                || !(0.0..=f64::from(p.n)).contains(&p.nvar2)
+                || !p.var2.iter().all(|v| (0.0..=1.0).contains(v))
+        }) {
             return Err("a diagnosis path test is inconsistent".to_string());
         }
         // The fits' filtered flows [kg/s] and the filtered 1 of the leak model: physical values are
         // far below 1e3 (a larger restored value would overflow the sums of squares).
-        if self.paths.iter().any(|p| p.filt.iter().any(|v| v.abs() > 1e3)) {
+        if self.paths.iter().any(|p| p.filt.iter().chain(&p.filt2).any(|v| v.abs() > 1e3)) {
             return Err("a diagnosis path filter is out of range".to_string());
         }
         if self.cand & !ALL_FAULTS != 0 || o.candidates & !ALL_FAULTS != 0 {
@@ -352,15 +373,9 @@ impl Diagnoser {
             if idle {
                 continue;
             }
-            let y = pt.filt;
-            pt.n = pt.n.saturating_add(1);
-            pt.fits[0].add(y[0], y[1]);
-            if k == 0 {
-                pt.fits[1].add(y[0], y[2]);
-                pt.fits[2].add(y[3], y[4]);
-            } else {
-                pt.fits[1].add(y[2], y[3]);
-            }
+            // Model i fits the signals (y, φ) = pairs[i] (the order of `raw`).
+            let pairs: &[(usize, usize)] = if k == 0 { &[(0, 1), (0, 2), (3, 4)] } else { &[(0, 1), (2, 3)] };
+            pt.record(pairs, al);
         }
 
         // Structural stage on the residuals seen in this episode (single fault, except that a
@@ -539,7 +554,7 @@ impl Diagnoser {
         // A leak is additive and positive.
         let excluded = [false, pt.fits[1].theta() <= 0.0, false];
         if pt.chosen < 0
-            && let Some(j) = pt.decide(t, t.fit_sigma[0], 3, excluded, h)
+            && let Some(j) = pt.decision(t, 0, 3, excluded, h)
         {
             pt.chosen = j as i8;
         }
@@ -554,7 +569,7 @@ impl Diagnoser {
     fn vgt_path(&mut self, t: &Tuning, h: f64) -> Class {
         let pt = &mut self.paths[1];
         if pt.chosen < 0
-            && let Some(j) = pt.decide(t, t.fit_sigma[1], 2, [false; 3], h)
+            && let Some(j) = pt.decision(t, 1, 2, [false; 3], h)
         {
             pt.chosen = j as i8;
         }
