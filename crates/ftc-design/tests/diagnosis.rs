@@ -346,3 +346,17 @@ fn a_small_leak_at_high_flow_is_isolated_within_3_5_s() {
     println!("isolation {t:.2?}");
     assert!(t.iter().all(|v| *v <= 3.5), "isolation {t:.2?}");
 }
+
+/// The decision bar of the second test stays at `fit_lr` = 9.2 (α = 1 %): the benchmark's +15 %
+/// EGR flow fault under STA at 1500 rpm / 130 mg, onset 13.3 s (its seed), is isolated as
+/// EGR_FLOW after 3.7 s. There the flow-gain model fits worse than the leak model while the u_δ
+/// step and the doublet move the nominal flow (scores 1.66 and 1.10 at 2.25 s), and with the bar
+/// at 6.9 (α = 3 %) the second test latched EGR_LEAK: the grid's EGR flow p95 fell 3.24 → 3.04 s,
+/// but with this wrong-class decision (docs/diagnosis.md#isolation-logic).
+#[test]
+fn a_flow_fault_that_first_looks_like_a_leak_is_not_latched_as_a_leak() {
+    // The benchmark's seed of the run (`examples/diagnosis.rs`: 32 runs per point, 9 points).
+    let seed = 1001 + 4 * 32 + 1;
+    let r = run_case(Algorithm::STA, 1500.0, 130.0, Class::EGR_FLOW, 0.15, 13.3, seed).unwrap();
+    assert!(r.diagnosed == Class::EGR_FLOW && !r.wrong, "{r:?}");
+}
