@@ -176,7 +176,6 @@ impl LawEstimate {
 }
 
 impl Controller {
-    /// The law's operating point from the conditioned measurements `op`.
     /// The law's operating point from the conditioned measurements `op` at time `t`. The noise
     /// estimate holds for `fdi_gate` from the onset of a set-point gate after the start window
     /// (a step's model-error jump is not noise, docs/controller.md#law-path-observer).

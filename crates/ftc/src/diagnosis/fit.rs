@@ -417,6 +417,7 @@ mod tests {
         let strict = Tuning { fit_rel: 0.0, ..t };
         assert_eq!(p.decide(&strict, sigma, 3, [false, true, false], h), None);
     }
+
     /// The second test's scores divide by the summed relative noise variance of the started
     /// filters (`record`): for white noise through both stages the noise-only model scores about
     /// 1 after 0.5 s as after 5 s (by the count it scored well below 1 early, which the
