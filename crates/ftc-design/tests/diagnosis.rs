@@ -360,3 +360,30 @@ fn a_flow_fault_that_first_looks_like_a_leak_is_not_latched_as_a_leak() {
     let r = run_case(Algorithm::STA, 1500.0, 130.0, Class::EGR_FLOW, 0.15, 13.3, seed).unwrap();
     assert!(r.diagnosed == Class::EGR_FLOW && !r.wrong, "{r:?}");
 }
+
+/// The p_im bias at 1000 rpm / 50 mg, where p_im is near ambient and the compressor map's slope
+/// changes much over the bias (every algorithm, ±5 kPa, both onsets, the benchmark's drive and
+/// noise): every run isolated and its bias estimate within the 5 % target. The sensitivities
+/// of the least squares are the secants between the measured and the estimated true value
+/// (`diagnosis::residuals::Point::new`); with a derivative at the midpoint instead the worst run
+/// missed by 21.2 % here (PI, +5 kPa, onset 10 s) and 14 grid runs by more than 5 %
+/// (docs/diagnosis.md#benchmark, "Estimates").
+#[test]
+fn the_p_im_bias_estimate_is_within_5_percent_at_1000_rpm_50_mg() {
+    let mut seed = 6100u64;
+    let mut worst = (0.0f64, String::new());
+    for alg in Algorithm::ALL {
+        for mag in [5000.0, -5000.0] {
+            for t0 in [10.0, 13.3] {
+                seed += 1;
+                let r = run_case(alg, 1000.0, 50.0, Class::SENSOR_P_IM, mag, t0, seed).unwrap();
+                assert!(r.diagnosed == Class::SENSOR_P_IM && !r.wrong, "{r:?}");
+                if r.est_err.abs() > worst.0 {
+                    worst = (r.est_err.abs(), format!("{alg:?} {mag} t0 {t0}"));
+                }
+            }
+        }
+    }
+    println!("worst p_im bias error {:.1} % ({})", 100.0 * worst.0, worst.1);
+    assert!(worst.0 <= 0.05, "worst p_im bias error {:.1} % ({})", 100.0 * worst.0, worst.1);
+}

@@ -323,12 +323,12 @@ impl Diagnoser {
     ) -> &DiagOut {
         let pos_vgt = self.vgt.position();
         let b = self.bias_mean;
-        let mid = match self.sensor {
-            Class::SENSOR_P_IM => [0.5 * b, 0.0],
-            Class::SENSOR_P_EM => [0.0, 0.5 * b],
+        let bias = match self.sensor {
+            Class::SENSOR_P_IM => [b, 0.0],
+            Class::SENSOR_P_EM => [0.0, b],
             _ => [0.0; 2],
         };
-        let pt = Point::new(plant, consts, op, pos_egr, pos_vgt, mid, self.active);
+        let pt = Point::new(plant, consts, op, pos_egr, pos_vgt, bias, self.active);
         let iv = self.res.update(plant, consts, pt, h, t.tau);
         self.vgt.step(u_vgt_cmd, h);
         let r = self.res.r;

@@ -109,8 +109,12 @@ pub fn f_vgt(p: &Params, u: f64) -> f64 {
 
 impl Point {
     /// The quantities at measurements `op` with the acting positions `pos_egr`, `pos_vgt`.
-    /// `mid` = (p_im, p_em) offsets at which the bias sensitivities are evaluated (half the
-    /// current bias estimate: the secant slope between the true and the measured value).
+    /// `bias` = the current (p_im, p_em) bias estimates: the sensitivities are the secants
+    /// between the measured value m and the true value m − b, (f(m) − f(m − b))/b, so that
+    /// b·sensitivity is the exact residual a bias b gives. The maps are not quadratic in the
+    /// pressures (the square root of the compressor head, K2–K5; the clamps of Π_c at 1 and of
+    /// Π_egr at 1, E3–E5), so a derivative at m − b/2 is not that difference. Below 100 Pa
+    /// (or at b = 0) the slope over 100 Pa below m is used.
     ///
     /// The bias sensitivities are evaluated only with `with_sens` (during a diagnosis episode:
     /// they serve the bias estimates only), else 0.
@@ -121,7 +125,7 @@ impl Point {
         op: &Operating,
         pos_egr: f64,
         pos_vgt: f64,
-        mid: [f64; 2],
+        bias: [f64; 2],
         with_sens: bool,
     ) -> Self {
         let w_c_map = compressor_flow(p, op.omega_t, op.p_im);
@@ -133,24 +137,21 @@ impl Point {
         let w_ei0 = w_ei(p, c, op.p_im, op.n_e);
         let (mut dwc_dpim, mut dwt_dpem, mut degr_dpim) = (0.0, 0.0, 0.0);
         if with_sens {
-            let dp = 100.0;
-            // At the measured value minus half the bias estimate (the secant slope); the base
-            // values are reused when that offset is 0.
-            let pm = (op.p_im - mid[0]).max(p.p_amb);
-            let pe = (op.p_em - mid[1]).max(1.001 * p.p_amb);
-            let (wc_b, q_b, g_b) = if mid == [0.0; 2] {
-                (w_c_map, w_ei0 - fe * g_egr, g_vgt)
-            } else {
-                (
-                    compressor_flow(p, op.omega_t, pm),
-                    w_ei(p, c, pm, op.n_e) - fe * egr_flow_per_area(p, pm, op.p_em, op.T_em),
-                    vgt_flow_per_area(p, pe, op.T_em),
-                )
-            };
-            dwc_dpim = (compressor_flow(p, op.omega_t, pm + dp) - wc_b) / dp;
-            // ∂(W_ei − W_egr,nom)/∂p_im: the p_im-bias sensitivity of r_egr (C1–C2, E3–E5).
-            degr_dpim = (w_ei(p, c, pm + dp, op.n_e) - fe * egr_flow_per_area(p, pm + dp, op.p_em, op.T_em) - q_b) / dp;
-            dwt_dpem = fv * (vgt_flow_per_area(p, pe + dp, op.T_em) - g_b) / dp;
+            // The true values m − b (a step of at least 100 Pa, kept above ambient where the
+            // maps are defined); dm, de = m − (m − b) are the secants' widths.
+            let step = |b: f64| if b.abs() < 100.0 { 100.0 } else { b };
+            let pm = (op.p_im - step(bias[0])).max(p.p_amb);
+            let pe = (op.p_em - step(bias[1])).max(1.001 * p.p_amb);
+            let (dm, de) = (op.p_im - pm, op.p_em - pe);
+            if dm.abs() > 1e-6 {
+                dwc_dpim = (w_c_map - compressor_flow(p, op.omega_t, pm)) / dm;
+                // (W_ei − W_egr,nom)(m) − (…)(m − b): the p_im-bias sensitivity of r_egr (C1–C2, E3–E5).
+                let q_t = w_ei(p, c, pm, op.n_e) - fe * egr_flow_per_area(p, pm, op.p_em, op.T_em);
+                degr_dpim = (w_ei0 - fe * g_egr - q_t) / dm;
+            }
+            if de.abs() > 1e-6 {
+                dwt_dpem = fv * (g_vgt - vgt_flow_per_area(p, pe, op.T_em)) / de;
+            }
         }
         Point {
             p_im: op.p_im,
