@@ -507,7 +507,9 @@ impl Diagnoser {
             }
             // r_vgt = W_t − W_t,nom(p_em + b) ≈ −b ∂W_t,nom/∂p_em.
             Class::SENSOR_P_EM if sens[1].abs() > 1e-12 => -r[4] / sens[1],
-            Class::SENSOR_W_C => r[0],
+            // r_vgt = b: W_t,bal contains W_c, W_t,nom does not (docs/diagnosis.md#estimates).
+            // Not r_comp = b: near ambient p_im the map's slope makes r_comp carry the p_im noise.
+            Class::SENSOR_W_C => r[4],
             _ => 0.0,
         };
         // The estimate is the running mean of b_now since isolation (then a 5 s window).

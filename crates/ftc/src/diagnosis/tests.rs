@@ -14,13 +14,34 @@ struct Run {
     first_alarm: f64,
 }
 
-/// Runs the plant at (n_e, u_δ) with EGR/VGT commands `cmd(t)` for `dur` s with `faults`.
+/// Runs the plant at 1500 rpm / 120 mg with EGR/VGT commands `cmd(t)` for `dur` s with `faults`.
 fn run(faults: Faults, dur: f64, cmd: impl Fn(f64) -> (f64, f64)) -> Run {
+    run_at((1500.0, 120.0), 0.0, 0, faults, dur, cmd)
+}
+
+/// [`run`] at the point `(n_e, u_δ)`, with white noise of standard deviation `sigma_pim` [Pa]
+/// (uniform, from a xorshift generator seeded by `seed`) on the p_im the diagnoser sees.
+fn run_at(
+    (n_e, u_delta): (f64, f64),
+    sigma_pim: f64,
+    seed: u64,
+    faults: Faults,
+    dur: f64,
+    cmd: impl Fn(f64) -> (f64, f64),
+) -> Run {
     let h = 0.01;
+    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    let mut noise = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        // Uniform on [-√3 σ, √3 σ]: standard deviation σ.
+        ((state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * 3f64.sqrt() * sigma_pim
+    };
     let mut plant = Plant::new();
     plant.faults = faults;
     let (e0, v0) = cmd(0.0);
-    plant.inputs = Inputs { n_e: 1500.0, u_delta: 120.0, u_egr: e0, u_vgt: v0 };
+    plant.inputs = Inputs { n_e, u_delta, u_egr: e0, u_vgt: v0 };
     plant.initialize(0.0).unwrap();
     let pp = plant.active_params().clone();
     let consts = ModelConsts::new(&pp);
@@ -36,9 +57,9 @@ fn run(faults: Faults, dur: f64, cmd: impl Fn(f64) -> (f64, f64)) -> Run {
         let s = plant.outputs();
         let (ue, uv) = cmd(t);
         let op = Operating {
-            n_e: 1500.0,
-            u_delta: 120.0,
-            p_im: s.p_im,
+            n_e,
+            u_delta,
+            p_im: s.p_im + noise(),
             p_em: s.p_em,
             W_c: s.W_c,
             omega_t: s.omega_t,
@@ -57,7 +78,7 @@ fn run(faults: Faults, dur: f64, cmd: impl Fn(f64) -> (f64, f64)) -> Run {
         if classes.last().is_none_or(|c: &(f64, Class)| c.1 != o.class) {
             classes.push((t, o.class));
         }
-        plant.set_inputs(Inputs { n_e: 1500.0, u_delta: 120.0, u_egr: ue, u_vgt: uv });
+        plant.set_inputs(Inputs { n_e, u_delta, u_egr: ue, u_vgt: uv });
         plant.do_step(h).unwrap();
     }
     d.check(&pp, h, &tune).unwrap();
@@ -109,6 +130,24 @@ fn sensor_biases_are_isolated_and_estimated() {
         assert_eq!(r.last.class, class);
         assert!((r.last.sensor_bias_hat - b).abs() < 0.1 * b.abs(), "{class:?}: {} vs {b}", r.last.sensor_bias_hat);
     }
+}
+
+/// At 1000 rpm / 50 mg p_im is near ambient, where the compressor map is steep in p_im: its
+/// noise (500 Pa, the noise level of the benchmark) makes r_comp noisy, r_vgt (W_t from the
+/// manifold balances, whose pressure differences telescope in the mean) not. The W_c bias
+/// estimate must not inherit the p_im noise.
+#[test]
+fn w_c_bias_estimate_is_not_hurt_by_p_im_noise() {
+    let mut worst = 0.0f64;
+    for seed in 1..=4 {
+        for b in [0.01, -0.01] {
+            let f = Faults { W_c_bias: b, W_c_bias_time: 5.0, ..Faults::default() };
+            let r = run_at((1000.0, 50.0), 500.0, seed, f, 16.0, moving);
+            assert_eq!(r.last.class, Class::SENSOR_W_C, "seed {seed}, {b}: {:?}", r.classes);
+            worst = worst.max((r.last.sensor_bias_hat / b - 1.0).abs());
+        }
+    }
+    assert!(worst < 0.01, "worst relative error {worst}");
 }
 
 #[test]
