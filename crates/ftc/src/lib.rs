@@ -24,6 +24,8 @@ pub mod params;
 pub mod setpoint;
 pub mod smoke;
 pub mod sta;
+#[cfg(test)]
+mod test_rng;
 
 pub use controller::{Controller, Measurements, Output};
 

@@ -237,18 +237,6 @@ mod tests {
         }
     }
 
-    /// Gaussian samples from a fixed-seed xorshift generator (Box–Muller), for the noise tests.
-    fn gauss(state: &mut u64) -> f64 {
-        let mut uniform = || {
-            *state ^= *state << 13;
-            *state ^= *state >> 7;
-            *state ^= *state << 17;
-            ((*state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
-        let (u1, u2) = (uniform(), uniform());
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
-
     /// The observer of `steps` samples of the signals `y(k)` (the model's rate 0) with the
     /// issue's noise as `obs_sigma`; returns the last state.
     fn run(steps: usize, y: impl Fn(usize) -> [f64; 3]) -> LawEstimate {
@@ -268,9 +256,9 @@ mod tests {
     /// `obs_sigma`.
     #[test]
     fn noise_is_measured_and_a_smooth_signal_is_not_filtered() {
-        let mut st = 0x2545_f491_4f6c_dd1d_u64;
+        let mut rng = crate::test_rng::Rng(0x2545_f491_4f6c_dd1d);
         let sig = [300.0, 1000.0, 0.002];
-        let noise: Vec<[f64; 3]> = (0..500).map(|_| [0; 3].map(|_| gauss(&mut st))).collect();
+        let noise: Vec<[f64; 3]> = (0..500).map(|_| [0; 3].map(|_| rng.gauss())).collect();
         let e = run(500, |k| [1.5e5 + sig[0] * noise[k][0], 2.0e5 + sig[1] * noise[k][1], 0.1 + sig[2] * noise[k][2]]);
         for (c, sg) in e.cov.iter().zip(sig) {
             let s = noise_sigma(*c);

@@ -39,8 +39,20 @@ impl Fit {
 /// sensor noise: the best model's fit error is then the better estimate of what the other models
 /// must exceed, the F-test of an unknown variance), at least `fit_lr_floor`², at most 1.
 fn lr_noise(t: &Tuning, sb: f64) -> f64 {
-    let lo = (t.fit_lr_floor * t.fit_lr_floor).clamp(1e-6, 1.0);
+    floored_noise(t.fit_lr_floor, sb)
+}
+
+/// [`lr_noise`] with the floor `floor` (relative to σ): `sb` within [floor², 1], 1 if not finite.
+fn floored_noise(floor: f64, sb: f64) -> f64 {
+    let lo = (floor * floor).clamp(1e-6, 1.0);
     if sb.is_finite() { sb.clamp(lo, 1.0) } else { 1.0 }
+}
+
+/// The largest accepted score: `fit_accept` × (σ² + (`fit_rel` × rms of the path residual)²)
+/// / σ², with `yy` the path residual's sum of squares over `n` samples.
+fn accept_limit(t: &Tuning, yy: f64, n: u32, sigma: f64) -> f64 {
+    let rms2 = yy / f64::from(n.max(1));
+    t.fit_accept * (1.0 + t.fit_rel * t.fit_rel * rms2 / (sigma * sigma))
 }
 
 /// The lowest of the first `m` scores and its model (NaN scores skipped; (0, ∞) without any).
@@ -184,14 +196,10 @@ impl PathTest {
             }
         }
         let (b, sb) = best(&s, m);
-        let rms2 = self.fits2[0].yy / f64::from(self.n.max(1));
-        let limit = t.fit_accept * (1.0 + t.fit_rel * t.fit_rel * rms2 / (sigma * sigma));
-        if sb.is_nan() || sb > limit {
+        if sb.is_nan() || sb > accept_limit(t, self.fits2[0].yy, self.n, sigma) {
             return None;
         }
-        let lo = (t.fit2_lr_floor * t.fit2_lr_floor).clamp(1e-6, 1.0);
-        let noise = if sb.is_finite() { sb.clamp(lo, 1.0) } else { 1.0 };
-        let n_ind = self.nvar2 * h / (4.0 * t.tau) / noise;
+        let n_ind = self.nvar2 * h / (4.0 * t.tau) / floored_noise(t.fit2_lr_floor, sb);
         (0..m).filter(|i| *i != b).all(|i| (s[i] - sb) * n_ind >= t.fit_lr).then_some(b)
     }
 
@@ -207,11 +215,10 @@ impl PathTest {
         s
     }
 
-    /// The largest accepted score: `fit_accept` × (σ² + (`fit_rel` × rms of the path residual)²)
-    /// / σ² (the path residual is the fitted signal of model 0).
+    /// The largest accepted score of the first test ([`accept_limit`]; the path residual is the
+    /// fitted signal of model 0).
     fn accept_limit(&self, t: &Tuning, sigma: f64) -> f64 {
-        let rms2 = self.fits[0].yy / f64::from(self.n.max(1));
-        t.fit_accept * (1.0 + t.fit_rel * t.fit_rel * rms2 / (sigma * sigma))
+        accept_limit(t, self.fits[0].yy, self.n, sigma)
     }
 
     /// Which models are still consistent with the data: not excluded and, once `fit_min` of data
@@ -426,17 +433,8 @@ mod tests {
     fn second_test_scores_are_unbiased_from_the_start() {
         let (h, tau): (f64, f64) = (0.01, 0.2);
         let al: f64 = 1.0 - (-h / tau).exp();
-        let mut state = 12345u64;
-        let mut white = || {
-            // Sum of 12 uniforms − 6: approximately standard normal.
-            (0..12)
-                .map(|_| {
-                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                    (state >> 11) as f64 / (1u64 << 53) as f64
-                })
-                .sum::<f64>()
-                - 6.0
-        };
+        let mut rng = crate::test_rng::Rng::seeded(12345);
+        let mut white = || rng.gauss();
         let a2 = (1.0 - al) * (1.0 - al);
         let sigma2 = (al.powi(4) * (1.0 + a2) / (1.0 - a2).powi(3)).sqrt();
         let mut mean_score = |secs: f64, runs: usize| {

@@ -20,7 +20,7 @@ fn run(faults: Faults, dur: f64, cmd: impl Fn(f64) -> (f64, f64)) -> Run {
 }
 
 /// [`run`] at the point `(n_e, u_δ)`, with white noise of standard deviation `sigma_pim` [Pa]
-/// (uniform, from a xorshift generator seeded by `seed`) on the p_im the diagnoser sees.
+/// (uniform, from `test_rng::Rng::seeded(seed)`) on the p_im the diagnoser sees.
 fn run_at(
     (n_e, u_delta): (f64, f64),
     sigma_pim: f64,
@@ -30,14 +30,9 @@ fn run_at(
     cmd: impl Fn(f64) -> (f64, f64),
 ) -> Run {
     let h = 0.01;
-    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-    let mut noise = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        // Uniform on [-√3 σ, √3 σ]: standard deviation σ.
-        ((state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * 3f64.sqrt() * sigma_pim
-    };
+    let mut rng = crate::test_rng::Rng::seeded(seed);
+    // Uniform on [-√3 σ, √3 σ]: standard deviation σ.
+    let mut noise = move || (rng.uniform() * 2.0 - 1.0) * 3f64.sqrt() * sigma_pim;
     let mut plant = Plant::new();
     plant.faults = faults;
     let (e0, v0) = cmd(0.0);
